@@ -412,8 +412,8 @@ def test_segmentation_arguments(samples):
         segment(data, 1.0, mode="magic")
     with pytest.raises(ValueError, match="delta must be"):
         segment(data, -1.0)
-    with pytest.raises(ValueError, match="no failure drops more than delta=3.0 s"):
-        segment(data, 3.0)
+    with pytest.raises(ValueError, match="no failure drops more than delta=5.0 s"):
+        segment(data, 5.0)  # arapi2020 trials last 7 s and lift from about 1.9 s
     assert segment(data, 0.5, length=0.2).x.shape[1] == 14
 
 
@@ -461,7 +461,9 @@ def test_imu_features_separate_slipping_from_stable_windows(samples, name):
     result = slip_baseline(samples[name], test_fraction=0.3, seed=0, repeats=5)
     assert result.accuracy >= 0.80, result.summary()
     assert result.mean_accuracy >= 0.80, result.summary()
-    assert result.accuracy > result.majority_rate + 0.2, result.summary()
+    # balanced accuracy: chance is 0.5 whatever the class mix (slow sags give 25-45% slip windows)
+    assert result.balanced_accuracy >= 0.75, result.summary()
+    assert result.mean_accuracy > float(np.mean(result.split_majority_rates)) + 0.15, result.summary()
     assert 0.1 < result.slipping_fraction_test < 0.9
 
 

@@ -147,8 +147,10 @@ def test_bad_input_raises_and_writes_nothing(tmp_path):
     corrupt.write_bytes(AVERTA.read_bytes()[:5000])
     with pytest.raises(ValueError, match="corrupt"):
         _train("classifier", out, data=corrupt)
+    successes = load_dataset(AVERTA)
+    successes.trials = [t for t in successes if t.class2 == "success"]
     with pytest.raises(ValueError, match="3-class segments"):
-        train("gru", ARAPI, out, delta=2, epochs=1, hparams=TINY["gru"], progress=False)
+        data_view(successes, "gru", 2, seed=0)
     with pytest.raises(ValueError, match="epochs"):
         _train("predictor", out, epochs=0)
     with pytest.raises(ValueError, match="delta"):
@@ -178,7 +180,7 @@ def test_cli_train_and_evaluate(tmp_path, capsys):
             cli_main([*base, "--out", str(bad), *extra])
         assert exc.value.code == 2
     with pytest.raises(SystemExit):
-        cli_main(["predictor", "train", "--arch", "gru", "--data", str(ARAPI), "--out", str(bad), "--delta", "3"])
+        cli_main(["predictor", "train", "--arch", "classifier", "--data", str(ARAPI), "--out", str(bad), "--delta", "3"])
     _nothing_written(tmp_path, bad)
 
 

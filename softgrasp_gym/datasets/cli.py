@@ -34,7 +34,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     mode.add_argument("--overwrite", action="store_true", help="replace an existing output")
     gen.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     gen.add_argument("--duration", type=positive_float, default=None,
-                     help="seconds per trial (default: the protocols' 7.0 s; shorter for quick tests)")  # fmt: skip
+                     help="seconds per trial (default: the protocol's, 7 s arapi2020, 9 s otherwise; shorter for quick tests)")  # fmt: skip
 
     info = dsub.add_parser("info", help="validate a dataset file and print its summary")
     info.add_argument("--data", required=True, type=pathlib.Path)
@@ -81,13 +81,10 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
 def _generate(args, sub) -> int:
     from softgrasp_gym.datasets.generate import GenerationError, generate
-    from softgrasp_gym.datasets.protocols import TRIAL_DURATION
-
-    duration = TRIAL_DURATION if args.duration is None else args.duration
     try:
         report = generate(args.protocol, args.n, args.seed, args.hand, args.out, workers=args.workers,
                           resume=args.resume, overwrite=args.overwrite, progress=not args.no_progress,
-                          duration=duration)  # fmt: skip
+                          duration=args.duration)  # fmt: skip
     except GenerationError as error:
         sub.error(str(error))
     if report.already_complete:

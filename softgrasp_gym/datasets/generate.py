@@ -31,7 +31,7 @@ import h5py
 import numpy as np
 from tqdm import tqdm
 
-from softgrasp_gym.datasets.protocols import LAYOUT, PROTOCOLS, TRIAL_DURATION, check_protocol, trial_spec
+from softgrasp_gym.datasets.protocols import LAYOUT, PROTOCOLS, check_protocol, trial_duration, trial_spec
 from softgrasp_gym.datasets import storage
 from softgrasp_gym.models.hands import HANDS
 
@@ -164,9 +164,10 @@ def generate(
     resume: bool = False,
     overwrite: bool = False,
     progress: bool = True,
-    duration: float = TRIAL_DURATION,
+    duration: float | None = None,
 ) -> GenerationReport:
-    """Generate trials ``0..n-1`` of ``protocol`` into the HDF5 file ``out``.
+    """Generate trials ``0..n-1`` of ``protocol`` into the HDF5 file ``out``, each
+    ``duration`` seconds long (default: the protocol's).
 
     Raises:
         GenerationError: bad settings, ``out`` (or its parts folder) exists without
@@ -177,6 +178,8 @@ def generate(
     check_settings(protocol, n, root_seed, hand, workers)
     if resume and overwrite:
         raise GenerationError("resume and overwrite are mutually exclusive")
+    if duration is None:
+        duration = trial_duration(protocol)
     if not duration > 0:
         raise GenerationError(f"duration must be positive, got {duration}")
     out = pathlib.Path(out)

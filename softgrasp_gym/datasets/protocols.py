@@ -9,21 +9,25 @@ which they run.
 | protocol | objects | grasps | layout | intended mix (labels come from the simulation) |
 |---|---|---|---|---|
 | ``arapi2020`` | 6 eigen-objects (rough/smooth) | by height | ``arapi16`` | 1/2 free (``none``), 1/2 tethered (``tether``) |
-| ``averta2021`` | 4 handles, +200-700 g | by height (sphere top, cylinder lateral) | ``averta17`` | 1/3 ``none``, 1/3 central slip, 1/3 lateral slip |
+| ``averta2021`` | 4 handles, +200-700 g | by height (sphere top, cylinder lateral) | ``averta17`` | 1/3 ``none``, 2/3 ``weak_closure`` (central or lateral slips, as physics decides) |
 | ``everyday`` | 12 household objects, 200-700 g | by height | ``averta17`` | 1/2 ``none``, 1/2 ``weak_closure`` |
 
-Averta's slip directions are aimed for by physics, not written as labels: gravity pulls
-along the palm normal in a top grasp (central) but across the fingers in a lateral grasp
-(lateral); a horizontal pull along world y is across the fingers in a top grasp (lateral)
-and a pull along world x is along them in a lateral grasp (central). Each slip intent thus
-takes a gravity slip (weak closure) or a pull, whichever gives that direction for the
-drawn grasp, so that the class is never "along gravity" alone.
+Averta's slip directions are left to physics, not written as labels: every failure intent
+takes a sagging grip (``weak_closure``), and gravity then pulls along the palm normal in a
+top grasp and across the fingers in a lateral grasp, while the object's shape decides how
+it actually leaves the hand (a lateral grasp of a smooth cylinder mostly slides out along
+the fingers, a central slip). The paper's second-arm pull is not used: with a sagging grip
+it ejects the object from the simulated hand (5 of 6 pull trials diverged when we tried),
+and with a firm one it never makes anything slip (0 of 7).
+
+The scripted arm lifts slowly (:data:`LIFT_SPEED`, 3 cm/s), as a careful demonstrator
+does: a tethered object is then pulled out of the hand over seconds, not in one jerk, and
+weak-closure slips develop within the trial (:data:`TRIAL_DURATIONS`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
@@ -32,16 +36,11 @@ from softgrasp_gym.models.objects import OBJECT_GROUPS
 
 PROTOCOLS = ("arapi2020", "averta2021", "everyday")
 LAYOUT = {"arapi2020": "arapi16", "averta2021": "averta17", "everyday": "averta17"}
-TRIAL_DURATION = 7.0  # s recorded per trial: approach, close, lift, hold
+#: s recorded per trial (approach, close, lift, hold); Averta's sags need the longer hold.
+TRIAL_DURATIONS = {"arapi2020": 7.0, "averta2021": 9.0, "everyday": 9.0}
+LIFT_SPEED = 0.03  # m/s, the scripted arm's lift in every protocol
 EVERYDAY_GROUP = "everyday"
 
-#: Scenario settings per slip intent and grasp: (scenario, pull yaws or None).
-_SLIP_RECIPES = {
-    ("central", "top"): ("weak_closure", None),
-    ("central", "lateral"): ("pull", (0.0, math.pi)),
-    ("lateral", "top"): ("pull", (0.5 * math.pi, 1.5 * math.pi)),
-    ("lateral", "lateral"): ("weak_closure", None),
-}
 #: Motor force fractions that make weak-closure trials slip rather than never lift.
 SLIP_EFFORT = (0.12, 0.3)
 
@@ -57,11 +56,17 @@ class TrialSpec:
     object: str
     grasp: str
     scenario: str
-    intent: str  # what the protocol aimed for: success, failure, central or lateral
+    intent: str  # what the protocol aimed for: success or failure
     env_seed: int
     pull_angles: tuple[float, ...] | None = None
     weak_effort: tuple[float, float] | None = None
     mass_range: tuple[float, float] | None = None
+    lift_speed: float = LIFT_SPEED
+
+
+def trial_duration(protocol: str) -> float:
+    """Seconds recorded per trial of ``protocol``."""
+    return TRIAL_DURATIONS[check_protocol(protocol)]
 
 
 def check_protocol(name: str) -> str:
@@ -91,13 +96,12 @@ def trial_spec(protocol: str, index: int, root_seed: int, hand: str) -> TrialSpe
         objects = OBJECT_GROUPS["handles"]
         obj = objects[int(rng.integers(len(objects)))]
         grasp = grasp_for(obj)  # tall handles lateral, short ones top (Averta 2021)
-        intent = ("success", "central", "lateral")[index % 3]
+        intent = ("success", "failure", "failure")[index % 3]
         if intent == "success":
             return TrialSpec(protocol, index, hand, layout, obj, grasp, "none", intent, env_seed)
-        scenario, angles = _SLIP_RECIPES[intent, grasp]
         return TrialSpec(
-            protocol, index, hand, layout, obj, grasp, scenario, intent, env_seed,
-            pull_angles=angles, weak_effort=SLIP_EFFORT if scenario == "weak_closure" else None,
+            protocol, index, hand, layout, obj, grasp, "weak_closure", intent, env_seed,
+            weak_effort=SLIP_EFFORT,
         )  # fmt: skip
     objects = OBJECT_GROUPS[EVERYDAY_GROUP]
     obj = objects[int(rng.integers(len(objects)))]

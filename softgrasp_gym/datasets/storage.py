@@ -1,9 +1,9 @@
 """HDF5 storage of labelled IMU datasets: the file layout, part files and the reader.
 
-File layout (``schema_version`` 1; HDF5 file format 1.10 or later)::
+File layout (``schema_version`` 2; HDF5 file format 1.10 or later)::
 
     /                           root attributes:
-        schema_version          int, 1
+        schema_version          int, 2 (2 added lift_speed)
         protocol                "arapi2020" | "averta2021" | "everyday"
         hand                    "softhand" | "rbo" | ...
         imu_layout              "arapi16" | "averta17"
@@ -26,7 +26,7 @@ File layout (``schema_version`` 1; HDF5 file format 1.10 or later)::
         time         (T,)  float64  sample times (s)
         attributes: index, protocol, hand, imu_layout, object, grasp, scenario, intent,
             mass (kg), friction, scenario_params (JSON), pull_angles / weak_effort /
-            mass_range (JSON, null when unused), env_seed (the seed of the attempt that
+            mass_range (JSON, null when unused), lift_speed (m/s, the scripted lift), env_seed (the seed of the attempt that
             produced the data), spec_env_seed (the trial spec's seed), attempts (1 = first
             try), failed, lift_time, onset_time, drop_time (s, NaN when absent),
             onset_index (-1 when absent), direction, class2, class3 ("" when absent; class3
@@ -55,7 +55,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 #: HDF5 format bounds: 1.10 features (compact chunk indexes: ~20 kB less per trial)
 LIBVER = ("v110", "latest")
 SAMPLE_RATE = 70.0
@@ -91,6 +91,7 @@ TRIAL_ATTRS: dict[str, str] = {
     "pull_angles": "json",
     "weak_effort": "json",
     "mass_range": "json",
+    "lift_speed": "float",
     "env_seed": "int",
     "spec_env_seed": "int",
     "attempts": "int",
@@ -245,6 +246,7 @@ def record_meta(record, attempts: int, spec_env_seed: int) -> dict[str, Any]:
         "pull_angles": meta["pull_angles"],
         "weak_effort": meta["weak_effort"],
         "mass_range": meta["mass_range"],
+        "lift_speed": meta["lift_speed"],
         "env_seed": meta["env_seed"],
         "spec_env_seed": spec_env_seed,
         "attempts": attempts,

@@ -7,8 +7,8 @@ import dataclasses
 import gymnasium as gym
 import numpy as np
 
-from softgrasp_gym.agents.scripted import ScriptedGrasp
-from softgrasp_gym.datasets.protocols import TRIAL_DURATION, TrialSpec
+from softgrasp_gym.agents.scripted import ScriptedGrasp, ScriptedGraspConfig
+from softgrasp_gym.datasets.protocols import TrialSpec, trial_duration
 from softgrasp_gym.envs.core import PhysicsError
 from softgrasp_gym.physics.labels import CLASSES_3, PHASES, TrialLabels, per_sample_labels
 from softgrasp_gym.physics.scenarios import ScenarioSpec
@@ -60,8 +60,8 @@ def make_trial_env(spec: TrialSpec) -> gym.Env:
     return env.unwrapped
 
 
-def run_trial(spec: TrialSpec, duration: float = TRIAL_DURATION) -> TrialRecord:
-    """Run the scripted grasp for ``duration`` seconds and record everything.
+def run_trial(spec: TrialSpec, duration: float | None = None) -> TrialRecord:
+    """Run the scripted grasp for ``duration`` seconds (default: the protocol's) and record it.
 
     Raises:
         PhysicsError: if the simulation diverged; the caller decides what to do.
@@ -69,7 +69,8 @@ def run_trial(spec: TrialSpec, duration: float = TRIAL_DURATION) -> TrialRecord:
     env = make_trial_env(spec)
     obs, info = env.reset(seed=spec.env_seed)
     sim = env.sim
-    policy = ScriptedGrasp(spec.grasp, env.control_dt)
+    policy = ScriptedGrasp(spec.grasp, env.control_dt, ScriptedGraspConfig(lift_speed=spec.lift_speed))
+    duration = trial_duration(spec.protocol) if duration is None else duration
     n = int(round(duration / env.control_dt))
     imu = np.empty((n, sim.glove.n_imu, 6), dtype=np.float32)
     phase = np.empty(n, dtype=np.uint8)

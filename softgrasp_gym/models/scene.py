@@ -32,7 +32,7 @@ class SceneSpec:
     table_friction: float = 0.6
     wrist_timeconst: float = 0.01  # s, weld (impedance) time constant
     impratio: float = 200.0  # frictional stiffness relative to normal: stops held objects creeping
-    contact_timeconst: float = 0.01  # s, contact stiffness (MuJoCo solref)
+    contact_timeconst: float = 0.02  # s, contact stiffness (MuJoCo solref); 0.01 ejects falling objects
     solver_iterations: int = 50
     noslip_iterations: int = 20  # removes the residual creep of soft friction from held objects
 

@@ -5,7 +5,7 @@
 | ``none`` | nothing: a success trial if the grasp holds | |
 | ``tether`` | a wire of length 2-6 cm ties the object's base to the table: the lift starts like a success, then the wire pulls | Arapi 2020 |
 | ``mass`` | the object's total mass becomes its own plus 200-700 g | Averta 2021 |
-| ``pull`` | 0.5-2 s after lift-off a second arm drags the object horizontally at 0.1 m/s through a damped spring, its force capped at 20-80 N: pulling perpendicular to gravity, it gives lateral or central slips depending on the grasp | Averta 2021 |
+| ``pull`` | 0.5-2 s after lift-off a second arm drags the object horizontally at 0.1 m/s through a damped spring, its force capped at 20-80 N: pulling perpendicular to gravity, it gives lateral or central slips depending on the grasp (the arm's wrist yields to pulls above about 70 N) | Averta 2021 |
 | ``weak_closure`` | 0.5-2 s after lift-off the synergy motor's force limit sags, over 1-3 s, to 10-35% of nominal | Averta 2021 (everyday objects) |
 
 The scenario only sets up the physics. Whether and how a trial fails is decided by the
@@ -161,10 +161,15 @@ class ObjectPull:
         self.clock = LiftOffClock()
         self.anchor: np.ndarray | None = None
         self.applied = 0.0
+        self.released = False
 
     def apply(self, sim) -> None:
         since = self.clock.since_lift_off(sim)
-        if since is None or since < self.delay:
+        if self.released or since is None or since < self.delay:
+            return
+        touching, _ = sim.contacts()
+        if self.anchor is not None and not touching.any():
+            self.released, self.applied = True, 0.0  # the object has left the hand
             return
         elapsed = since - self.delay
         com, velocity = sim.object_com_motion()
