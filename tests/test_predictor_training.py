@@ -100,6 +100,15 @@ def test_train_reload_evaluate(tmp_path, arch):
             assert all(-7.0 <= a <= 7.0 for a in fail["anticipation_s"])
         assert (ev / "anticipation.png").is_file()
         assert "85.8% / 94.2% / 90.6%" in md and "1.96 s" in md and "83.3%" in md
+    if arch != "classifier":  # recurrent: whole test trials replayed through the online loop
+        online = result["online"]
+        assert online["n_trials"] == len(set(view.trial_index[view.positions["test"]].tolist()))
+        assert online["window"] == config["window"] and online["k"] == 5 and online["inference_rate_hz"] == 5.0
+        assert online["n_decisions"] == online["n_trials"] * (len(load_dataset(AVERTA)[0].time) // 14)
+        assert _in_range(online["streaming_agreement_pct"]) and _in_range(online["online_trial_accuracy_pct"])
+        assert "streaming / windowed decision agreement" in md
+    else:
+        assert "online" not in result
 
 
 def _weights(directory):
@@ -190,3 +199,42 @@ def test_top_level_parser_does_not_import_torch():
 
     code = "import sys; from softgrasp_gym.cli import _parser; _parser(); assert 'torch' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_fine_tune_on_some_objects_and_evaluate_on_the_others(tmp_path):
+    base, tuned = tmp_path / "base", tmp_path / "tuned"
+    _train("gru", base)
+    objects = sorted({t.meta["object"] for t in load_dataset(AVERTA)})
+    pick = objects[:2]
+    cfg = train("gru", AVERTA, tuned, delta=1, epochs=1, init=base, objects=pick, progress=False,
+                weights_dtype="float16")  # fmt: skip
+    assert cfg["objects"] == pick and cfg["init"]["path"] == str(base) and cfg["weights_dtype"] == "float16"
+    assert cfg["normalisation"] == checkpoint.load(base)[1]["normalisation"]  # kept, not refit
+    size = lambda d: (d / checkpoint.WEIGHTS).stat().st_size  # noqa: E731
+    assert size(tuned) < 0.6 * size(base)
+    rest = evaluate(tuned, AVERTA, tmp_path / "ev", exclude_objects=pick)
+    assert rest["subset"] == "all" and rest["exclude_objects"] == pick
+    n_rest = sum(t.meta["object"] not in pick for t in load_dataset(AVERTA))
+    assert rest["online"]["n_trials"] <= n_rest
+    with pytest.raises(ValueError, match="trained on objects"):
+        evaluate(tuned, AVERTA, tmp_path / "ev2", objects=pick)
+    with pytest.raises(ValueError, match="no trial .* uses object 'teapot'"):
+        evaluate(tuned, AVERTA, tmp_path / "ev3", objects=["teapot"])
+    with pytest.raises(ValueError, match="init checkpoint .* has arch"):
+        train("predictor", AVERTA, tmp_path / "bad", epochs=1, init=base, progress=False)
+    with pytest.raises(ValueError, match="hparams cannot be combined with init"):
+        train("gru", AVERTA, tmp_path / "bad", delta=1, epochs=1, init=base, hparams=TINY["gru"], progress=False)
+    _nothing_written(tmp_path, tmp_path / "bad")
+
+
+def test_float16_weights_give_nearly_the_same_outputs(tmp_path):
+    _train("gru", tmp_path / "a")
+    model, config = checkpoint.load(tmp_path / "a")
+    checkpoint.save(model, config, tmp_path / "b", weights_dtype="float16")
+    half, half_config = checkpoint.load(tmp_path / "b")
+    assert half_config["weights_dtype"] == "float16" and all(p.dtype == torch.float32 for p in half.parameters())
+    x = torch.from_numpy(data_view(load_dataset(AVERTA), "gru", 1, 0).x[:4])
+    with torch.no_grad():
+        torch.testing.assert_close(half.sequence_logits(x), model.sequence_logits(x), atol=5e-3, rtol=1e-2)
+    with pytest.raises(ValueError, match="weights_dtype"):
+        checkpoint.save(model, config, tmp_path / "c", weights_dtype="int8")

@@ -7,6 +7,8 @@
   checkpoints, rebuilt in code and loaded with strict key matching (never unpickled).
 - :mod:`~softgrasp_gym.predictor.online`: batched online inference, the paper's 5 Hz FIFO
   window and an O(1)-per-sample streaming mode, with the k-in-a-row slip trigger.
+- :mod:`~softgrasp_gym.predictor.pretrained`: the shipped SoftHand predictors,
+  :func:`load_pretrained` (see ``weights/MODEL_CARD.md``).
 
 ``import softgrasp_gym`` never imports this package (torch stays optional).
 """
@@ -24,6 +26,7 @@ from softgrasp_gym.predictor.networks import (
     normalization_from_data,
 )
 from softgrasp_gym.predictor.online import Decisions, OnlinePredictor
+from softgrasp_gym.predictor.pretrained import PRETRAINED, load_pretrained, pretrained_dir
 
 __all__ = [
     "ARCHITECTURES",
@@ -33,11 +36,14 @@ __all__ = [
     "GRUPredictor",
     "IMUNet",
     "OnlinePredictor",
+    "PRETRAINED",
     "Predictor",
     "RecurrentNet",
     "build_model",
     "load",
+    "load_pretrained",
     "model_config",
     "normalization_from_data",
+    "pretrained_dir",
     "save",
 ]

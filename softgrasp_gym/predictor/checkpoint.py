@@ -2,7 +2,9 @@
 
 A checkpoint is a directory of three files:
 
-- ``model.safetensors``: the state dict (weights and the normalisation buffers), float32.
+- ``model.safetensors``: the state dict: weights in ``weights_dtype`` (``float32``, or
+  ``float16`` to halve a shipped file; loaded back as float32) and the normalisation
+  buffers in float32.
 - ``model.safetensors.sha256``: ``sha256sum`` format, ``"<64 hex>  model.safetensors"``.
 - ``config.json``: everything needed to rebuild the network in code, and provenance:
 
@@ -12,7 +14,8 @@ A checkpoint is a directory of three files:
   ``sample_rate`` (Hz, default 70), ``normalisation`` (``{"mean": [[...]], "std": [[...]]}``,
   ``(n_imu, 6)``, a readable copy of the buffers), ``delta`` (s, GRU networks; else
   ``null``), ``classes``, plus any extra fields the caller passes (dataset hash, metrics,
-  ``window`` = the training sequence length in samples used by the online FIFO, ...).
+  ``window`` = the training sequence length in samples used by the online FIFO, ...);
+  ``weights_dtype`` when not float32.
 
 :func:`load` verifies the sha256 before parsing anything, rebuilds the network from
 ``arch`` + ``hparams`` and loads the tensors with strict key, shape and dtype matching.
@@ -48,6 +51,9 @@ DEFAULT_SAMPLE_RATE = 70.0
 #: Fields :func:`save` derives from the model; a caller's value must agree with them.
 DERIVED_FIELDS = ("format", "arch", "hparams", "n_imu", "normalisation", "delta", "classes")
 REQUIRED_FIELDS = ("format", "arch", "hparams", "layout", "n_imu", "sample_rate", "normalisation", "classes")
+#: Storage dtypes of the weights (the normalisation buffers always stay float32).
+WEIGHT_DTYPES = {"float32": torch.float32, "float16": torch.float16}
+NORM_BUFFERS = ("norm_mean", "norm_std")
 
 
 def _sha256(data: bytes) -> str:
@@ -127,7 +133,9 @@ def _write(path: pathlib.Path, data: bytes) -> None:
     os.replace(tmp, path)
 
 
-def save(model: IMUNet, config: dict[str, Any] | None, directory: str | os.PathLike) -> dict[str, Any]:
+def save(
+    model: IMUNet, config: dict[str, Any] | None, directory: str | os.PathLike, weights_dtype: str = "float32"
+) -> dict[str, Any]:
     """Writes ``model.safetensors``, ``model.safetensors.sha256`` and ``config.json``.
 
     Args:
@@ -135,14 +143,23 @@ def save(model: IMUNet, config: dict[str, Any] | None, directory: str | os.PathL
         config: extra fields (``layout`` unless the IMU count names one layout,
             ``sample_rate`` if not 70 Hz, ``window``, dataset hash, metrics, ...).
         directory: created if missing; existing checkpoint files are replaced.
+        weights_dtype: a key of :data:`WEIGHT_DTYPES`.
 
     Returns:
         The config as written.
     """
+    if weights_dtype not in WEIGHT_DTYPES:
+        raise ValueError(f"weights_dtype must be one of {sorted(WEIGHT_DTYPES)}, got {weights_dtype!r}")
     full = model_config(model, config)
+    full.pop("weights_dtype", None)  # set from the argument only
+    if weights_dtype != "float32":
+        full["weights_dtype"] = weights_dtype
     directory = pathlib.Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    tensors = {k: v.detach().to("cpu", copy=True).contiguous() for k, v in model.state_dict().items()}
+    tensors = {
+        k: v.detach().to("cpu", WEIGHT_DTYPES["float32" if k in NORM_BUFFERS else weights_dtype], copy=True).contiguous()
+        for k, v in model.state_dict().items()
+    }
     data = st_save(tensors, metadata={"format": "pt", "arch": full["arch"], "layout": full["layout"]})
     _write(directory / WEIGHTS, data)
     _write(directory / SHA256, f"{_sha256(data)}  {WEIGHTS}\n".encode())
@@ -204,8 +221,11 @@ def load(directory: str | os.PathLike, device: str | torch.device = "cpu") -> tu
         tensors = st_load(data)
     except (SafetensorError, ValueError, RuntimeError, OSError) as exc:
         raise ValueError(f"{WEIGHTS} is not a valid safetensors file: {exc}") from exc
-    _check_state(model, tensors)
-    model.load_state_dict(tensors, strict=True)
+    dtype_name = config.get("weights_dtype", "float32")
+    if dtype_name not in WEIGHT_DTYPES:
+        raise ValueError(f"{CONFIG} weights_dtype {dtype_name!r} is not one of {sorted(WEIGHT_DTYPES)}")
+    _check_state(model, tensors, WEIGHT_DTYPES[dtype_name])
+    model.load_state_dict({k: v.to(torch.float32) for k, v in tensors.items()}, strict=True)
 
     norm = config["normalisation"]
     try:
@@ -227,8 +247,10 @@ def load(directory: str | os.PathLike, device: str | torch.device = "cpu") -> tu
     return model, config
 
 
-def _check_state(model: IMUNet, tensors: dict[str, torch.Tensor]) -> None:
-    expected = model.state_dict()
+def _check_state(model: IMUNet, tensors: dict[str, torch.Tensor], weights_dtype: torch.dtype) -> None:
+    expected = {
+        k: v if k in NORM_BUFFERS else v.to(weights_dtype) for k, v in model.state_dict().items()
+    }
     missing = sorted(set(expected) - set(tensors))
     unexpected = sorted(set(tensors) - set(expected))
     if missing or unexpected:
@@ -244,4 +266,4 @@ def _check_state(model: IMUNet, tensors: dict[str, torch.Tensor]) -> None:
         raise ValueError(f"{WEIGHTS} tensors do not match architecture {model.ARCH!r}: " + "; ".join(bad))
 
 
-__all__ = ["CONFIG", "FORMAT_VERSION", "SHA256", "WEIGHTS", "load", "model_config", "save"]
+__all__ = ["CONFIG", "FORMAT_VERSION", "SHA256", "WEIGHTS", "WEIGHT_DTYPES", "load", "model_config", "save"]

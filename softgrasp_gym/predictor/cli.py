@@ -24,6 +24,13 @@ def _hparams(text: str) -> dict:
     return value
 
 
+def _names(text: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected comma-separated object names, got {text!r}")
+    return names
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add the ``predictor`` command to the top-level sub-parsers ``sub``."""
     from softgrasp_gym.predictor.train import ARCHS, DEFAULT_PATIENCE, DELTAS
@@ -45,12 +52,18 @@ def add_parser(sub) -> argparse.ArgumentParser:
     tr.add_argument("--batch-size", type=positive_int, default=None, help="override the paper's batch size")
     tr.add_argument("--hparams", type=_hparams, default=None,
                     help='JSON overrides of the network constructor, e.g. \'{"hidden": 8}\' (tiny test models)')
+    tr.add_argument("--init", type=pathlib.Path, default=None, help="checkpoint to fine-tune from (keeps its normalisation)")
+    tr.add_argument("--objects", type=_names, default=None, help="train on these objects only (comma-separated)")
+    tr.add_argument("--weights-dtype", choices=("float32", "float16"), default="float32",
+                    help="storage dtype of the saved weights (float16 halves the file)")
     tr.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
     ev = psub.add_parser("evaluate", help="metrics, figures and a comparison with the papers")
     ev.add_argument("--model", required=True, type=pathlib.Path, help="checkpoint directory")
     ev.add_argument("--data", required=True, type=pathlib.Path, help="dataset .h5")
     ev.add_argument("--out", required=True, type=pathlib.Path, help="output directory (must not exist)")
+    ev.add_argument("--objects", type=_names, default=None, help="evaluate these objects only (comma-separated)")
+    ev.add_argument("--exclude-objects", type=_names, default=None, help="leave these objects out (comma-separated)")
     return pred
 
 
@@ -74,7 +87,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         try:
             config = train(args.arch, args.data, args.out, delta=args.delta, epochs=args.epochs, seed=args.seed,
                            patience=None if args.no_early_stopping else args.patience, hparams=args.hparams,
-                           lr=args.lr, batch_size=args.batch_size, progress=not args.no_progress)  # fmt: skip
+                           lr=args.lr, batch_size=args.batch_size, progress=not args.no_progress, init=args.init,
+                           objects=args.objects, weights_dtype=args.weights_dtype)  # fmt: skip
         except ValueError as error:
             sub.error(str(error))
         m = config["final_metrics"]
@@ -84,7 +98,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from softgrasp_gym.predictor.evaluate import evaluate
 
     try:
-        result = evaluate(args.model, args.data, args.out)
+        result = evaluate(args.model, args.data, args.out, objects=args.objects, exclude_objects=args.exclude_objects)
     except ValueError as error:
         sub.error(str(error))
     print((args.out / "comparison.md").read_text(), end="")

@@ -15,6 +15,17 @@ Metrics (all computed from the model's outputs):
   success trials (% with any failure predicted; the papers' "no false alarm" figure is
   100 minus it).
 - gru: 3-class confusion and accuracy of the sequence decision (last step).
+- online (recurrent networks: predictor and gru): every evaluated trial is replayed whole,
+  sample by sample, through :class:`~softgrasp_gym.predictor.online.OnlinePredictor` (5 Hz,
+  k = 5) in both modes: the agreement of the windowed and streaming decisions (% of the 5 Hz
+  decisions), and for the windowed reference the trigger figures: failures triggered
+  before their drop (%), with the right slip class (gru), the lead time (drop - trigger),
+  false triggers on success trials, and the online trial accuracy (a success without a
+  trigger, a failure triggered before its drop, with its class for the gru).
+
+``objects`` / ``exclude_objects`` restrict the evaluated file to some objects (every item
+of the restricted file is evaluated; the unseen-objects protocol). A checkpoint fine-tuned
+on some objects of the same file cannot be evaluated on those objects.
 
 Outputs in ``out``: ``evaluation.json``, ``confusion.png``, ``anticipation.png``
 (predictor) and ``comparison.md`` (these figures beside the papers' reference numbers).
@@ -33,7 +44,8 @@ import numpy as np
 import torch
 
 from softgrasp_gym.predictor import checkpoint
-from softgrasp_gym.predictor.train import data_view, file_sha256
+from softgrasp_gym.predictor.online import OnlinePredictor
+from softgrasp_gym.predictor.train import data_view, file_sha256, select_objects
 
 EVALUATION = "evaluation.json"
 COMPARISON = "comparison.md"
@@ -85,12 +97,19 @@ def _event_index(trial) -> int | None:
     return onset if onset is not None else trial.sample_index(trial.meta.get("onset_time"))
 
 
-def evaluate(model_dir: str | os.PathLike, data: str | os.PathLike, out: str | os.PathLike) -> dict[str, Any]:
+def evaluate(
+    model_dir: str | os.PathLike,
+    data: str | os.PathLike,
+    out: str | os.PathLike,
+    objects: list[str] | None = None,
+    exclude_objects: list[str] | None = None,
+) -> dict[str, Any]:
     """Evaluates the checkpoint ``model_dir`` on the dataset file ``data``; writes ``out``.
 
     Raises:
         ValueError: a bad checkpoint or dataset, a dataset whose layout does not match the
-            model, nothing to evaluate, or an existing non-empty ``out``.
+            model, nothing to evaluate, objects the model was fine-tuned on, or an existing
+            non-empty ``out``.
     """
     from softgrasp_gym.datasets.storage import load_dataset
 
@@ -105,6 +124,12 @@ def evaluate(model_dir: str | os.PathLike, data: str | os.PathLike, out: str | o
         raise ValueError(f"dataset layout {dataset.attrs['imu_layout']!r} does not match the model's {config['layout']!r}")
     sha = file_sha256(data)
     same = sha == (config.get("dataset") or {}).get("sha256")
+    if objects or exclude_objects:
+        dataset = select_objects(dataset, objects, exclude_objects)
+        seen = set(config.get("objects") or ()) & {t.meta["object"] for t in dataset}
+        if same and seen:
+            raise ValueError(f"the model was trained on objects {sorted(seen)} of this file; exclude them")
+        same = False  # every item of the restricted file
     seed = int(config.get("seed", 0))
     val_fraction = (config.get("split") or {}).get("val_fraction") or 0.2
     view = data_view(dataset, arch, config.get("delta"), seed, val_fraction, need_split=same)
@@ -121,6 +146,8 @@ def evaluate(model_dir: str | os.PathLike, data: str | os.PathLike, out: str | o
         "model": str(model_dir),
         "data": {"path": str(data), "sha256": sha, "protocol": dataset.attrs.get("protocol")},
         "subset": "test" if same else "all",
+        "objects": objects,
+        "exclude_objects": exclude_objects,
         "n_items": int(len(pos)),
         "classes": classes,
     }
@@ -186,6 +213,8 @@ def evaluate(model_dir: str | os.PathLike, data: str | os.PathLike, out: str | o
             "no_false_alarm_pct": _pct(len(successes) - false_alarms, len(successes)),
         }
         result["per_trial"] = per_trial
+    if arch in ("predictor", "gru"):
+        result["online"] = online_figures(model, config, [dataset.trial(int(i)) for i in np.unique(view.trial_index[pos])])
     result["paper_reference"] = PAPER["averta2021" if arch == "gru" else "arapi2020"]
 
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -208,6 +237,56 @@ def evaluate(model_dir: str | os.PathLike, data: str | os.PathLike, out: str | o
         raise
     return result
 
+
+
+def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate: float = 5.0) -> dict[str, Any]:
+    """Replays whole trials through the online loop in both modes (see the module docstring)."""
+    lengths = {len(t.time) for t in trials}
+    if len(lengths) != 1:
+        raise ValueError(f"online replay needs trials of one length, got lengths {sorted(lengths)}")
+    x = np.stack([t.imu for t in trials]).astype(np.float32)  # (n, T, n_imu, 6)
+    runs = {}
+    for mode in ("windowed", "streaming"):
+        online = OnlinePredictor(model, len(trials), config=config, mode=mode, k=k, inference_rate=rate)
+        preds, first_trigger, trigger_class = [], np.full(len(trials), -1), np.full(len(trials), -1)
+        for step in range(x.shape[1]):
+            d = online.push(x[:, step])
+            if d.decided.any():
+                preds.append(d.pred.copy())
+            new = d.trigger & (first_trigger < 0)
+            first_trigger[new], trigger_class[new] = step, d.pred[new]
+        runs[mode] = (np.stack(preds), first_trigger, trigger_class)
+    agree = runs["windowed"][0] == runs["streaming"][0]
+    _, first, cls = runs["windowed"]
+    sample_rate = float(config["sample_rate"])
+    classes = list(model.classes)
+    fail_rows, success_rows = [], []
+    for t, step, c in zip(trials, first, cls):
+        event = _event_index(t)
+        triggered = step >= 0 and (event is None or step < event)
+        if t.class2 == "success":
+            success_rows.append(step >= 0)
+            continue
+        wanted = classes.index(t.class3) if t.class3 in classes else classes.index("failure") if "failure" in classes else -1
+        lead = None if step < 0 or event is None else (event - step) / sample_rate
+        fail_rows.append((triggered, triggered and c == wanted, lead))
+    n_f, n_s = len(fail_rows), len(success_rows)
+    correct = sum(r[1] for r in fail_rows) + sum(not r for r in success_rows)
+    leads = [r[2] for r in fail_rows if r[0] and r[2] is not None]
+    return {
+        "inference_rate_hz": rate,
+        "k": k,
+        "window": online.window,
+        "n_trials": len(trials),
+        "n_decisions": int(agree.size),
+        "streaming_agreement_pct": _pct(agree.sum(), agree.size),
+        "failures_triggered_before_drop_pct": _pct(sum(r[0] for r in fail_rows), n_f),
+        "failures_triggered_right_class_pct": _pct(sum(r[1] for r in fail_rows), n_f),
+        "mean_trigger_lead_s": float(np.mean(leads)) if leads else None,
+        "median_trigger_lead_s": float(np.median(leads)) if leads else None,
+        "successes_false_trigger_pct": _pct(sum(success_rows), n_s),
+        "online_trial_accuracy_pct": _pct(correct, n_f + n_s),
+    }
 
 
 def _fmt(v: float | None, unit: str = "%") -> str:
@@ -254,6 +333,23 @@ def comparison_markdown(result: dict[str, Any]) -> str:
                 f"| success trials without false alarm | {_fmt(s['no_false_alarm_pct'])} | "
                 f"{hands(ref['predictor_success_no_false_alarm_pct'])} |",
             ]
+    online = result.get("online")
+    if online:
+        lines += [
+            "",
+            f"Online loop ({online['inference_rate_hz']:g} Hz, k = {online['k']}, FIFO {online['window']} samples), "
+            f"{online['n_trials']} whole trials replayed:",
+            "",
+            "| online metric | measured |",
+            "|---|---|",
+            f"| streaming / windowed decision agreement | {_fmt(online['streaming_agreement_pct'])} "
+            f"of {online['n_decisions']} |",
+            f"| failures triggered before the drop | {_fmt(online['failures_triggered_before_drop_pct'])} |",
+            f"| ... with the right class | {_fmt(online['failures_triggered_right_class_pct'])} |",
+            f"| mean trigger lead (drop - trigger) | {_fmt(online['mean_trigger_lead_s'], 's')} |",
+            f"| false triggers on success trials | {_fmt(online['successes_false_trigger_pct'])} |",
+            f"| online trial accuracy | {_fmt(online['online_trial_accuracy_pct'])} |",
+        ]
     return "\n".join(lines) + "\n"
 
 

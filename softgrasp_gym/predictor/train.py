@@ -16,10 +16,15 @@ Data views and splits:
   cross-entropy of the last step's logits (the sequence decision).
 
 Early stopping: after each epoch the validation loss is computed; the weights of the best
-epoch are kept and training stops after ``patience`` epochs without improvement. The input
+epoch are kept and training stops after ``patience`` epochs without an improvement of more
+than :data:`MIN_DELTA` (a loss that creeps towards zero does not hold training open). The input
 normalisation is fit on the training split only. Everything is seeded from ``seed``
 (``torch.manual_seed`` and a numpy ``Generator`` for the batch order), so one machine gives
 identical weights for identical arguments.
+
+Fine-tuning (paper 1's retraining on two unseen objects): ``init`` starts from a
+checkpoint's weights and keeps its input normalisation; ``objects`` restricts the training
+file to the trials of those objects (the same restriction applies before the split).
 
 The checkpoint is written into a temporary sibling directory and renamed to ``out`` at the
 end, so a failed run leaves nothing behind.
@@ -28,6 +33,7 @@ end, so a failed run leaves nothing behind.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import json
 import os
@@ -56,6 +62,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "gru": {"optimizer": "adam", "lr": 1e-3, "batch_size": 8, "epochs": 30},
 }
 DEFAULT_PATIENCE = 5
+MIN_DELTA = 1e-4  # validation-loss decrease that counts as an improvement for early stopping
 DEFAULT_VAL_FRACTION = 0.2
 
 
@@ -76,6 +83,25 @@ class Split:
     positions: dict[str, np.ndarray]
     classes: tuple[str, ...]
     trial_index: np.ndarray
+
+
+def select_objects(dataset, objects=None, exclude=None):
+    """``dataset`` restricted to the trials of ``objects`` and without those of ``exclude``.
+
+    Raises:
+        ValueError: an object that no trial of the file uses, or nothing left.
+    """
+    if not objects and not exclude:
+        return dataset
+    present = sorted({t.meta["object"] for t in dataset})
+    for name in [*(objects or ()), *(exclude or ())]:
+        if name not in present:
+            raise ValueError(f"no trial of {dataset.path} uses object {name!r}; its objects are {present}")
+    keep = [t for t in dataset if (not objects or t.meta["object"] in objects)
+            and t.meta["object"] not in (exclude or ())]  # fmt: skip
+    if not keep:
+        raise ValueError(f"no trial of {dataset.path} is left after selecting objects={objects} exclude={exclude}")
+    return dataclasses.replace(dataset, trials=keep)
 
 
 def split_fractions(arch: str, val_fraction: float = DEFAULT_VAL_FRACTION) -> tuple[float, float, float]:
@@ -132,6 +158,10 @@ def data_view(
     return Split(np.asarray(x, np.float32), np.asarray(target, np.int64), positions, tuple(classes), trial_index)
 
 
+def _weights_sha(directory: str | os.PathLike) -> str:
+    return file_sha256(pathlib.Path(directory) / checkpoint.WEIGHTS)
+
+
 def _loss(model, arch: str, xb: torch.Tensor, yb: torch.Tensor) -> torch.Tensor:
     if arch == "classifier":
         logits = model(xb)
@@ -176,6 +206,9 @@ def train(
     batch_size: int | None = None,
     val_fraction: float = DEFAULT_VAL_FRACTION,
     progress: bool = True,
+    init: str | os.PathLike | None = None,
+    objects: list[str] | None = None,
+    weights_dtype: str = "float32",
 ) -> dict[str, Any]:
     """Trains ``arch`` on the dataset file ``data`` and writes a checkpoint to ``out``.
 
@@ -186,6 +219,10 @@ def train(
             disables early stopping (the best-validation weights are still kept).
         hparams: overrides of the network's constructor arguments (e.g. tiny test models).
         lr, batch_size: override the papers' optimiser settings.
+        init: checkpoint directory to fine-tune from (same architecture, layout, classes
+            and delta); its normalisation is kept.
+        objects: train on the trials of these objects only.
+        weights_dtype: storage dtype of the saved weights (``float16`` halves the file).
 
     Returns:
         The checkpoint config as written.
@@ -219,6 +256,10 @@ def train(
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     if not 0.0 < val_fraction < 1.0:
         raise ValueError(f"val_fraction must be in (0, 1), got {val_fraction!r}")
+    if weights_dtype not in checkpoint.WEIGHT_DTYPES:
+        raise ValueError(f"weights_dtype must be one of {sorted(checkpoint.WEIGHT_DTYPES)}, got {weights_dtype!r}")
+    if init is not None and hparams:
+        raise ValueError("hparams cannot be combined with init: the network comes from the checkpoint")
     hparams = dict(hparams or {})
     fixed = sorted(set(hparams) & {"n_imu", "classes", "delta"})
     if fixed:
@@ -228,7 +269,7 @@ def train(
         raise ValueError(f"output {out} already exists and is not an empty directory")
 
     data = pathlib.Path(data)
-    dataset = load_dataset(data)
+    dataset = select_objects(load_dataset(data), objects)
     sha = file_sha256(data)
     view = data_view(dataset, arch, delta, seed, val_fraction)
     layout = dataset.attrs["imu_layout"]
@@ -241,10 +282,15 @@ def train(
     if arch == "gru":
         kwargs["delta"] = delta
     kwargs.update(hparams)
-    model = build_model(arch, kwargs)
     tr, va = view.positions["train"], view.positions["val"]
-    mean, std = normalization_from_data(view.x[tr])
-    model.set_normalization(mean, std)
+    if init is None:
+        model = build_model(arch, kwargs)
+        model.set_normalization(*normalization_from_data(view.x[tr]))
+    else:
+        model, start = checkpoint.load(init)
+        for key, want in (("arch", arch), ("layout", layout), ("classes", list(view.classes)), ("delta", delta)):
+            if start.get(key) != want:
+                raise ValueError(f"init checkpoint {init} has {key}={start.get(key)!r}; this training needs {want!r}")
     x_tr, y_tr = view.x[tr], view.target[tr]
     x_va, y_va = view.x[va], view.target[va]
 
@@ -282,11 +328,10 @@ def train(
                 val_loss, val_acc = _evaluate(model, arch, x_va, y_va, settings["batch_size"])
                 epochs_run = epoch
                 improved = val_loss < best_loss
+                stale = 0 if val_loss < best_loss - MIN_DELTA else stale + 1
                 if improved:
-                    best_loss, best_epoch, stale = val_loss, epoch, 0
+                    best_loss, best_epoch = val_loss, epoch
                     best_state = copy.deepcopy(model.state_dict())
-                else:
-                    stale += 1
                 row = dict(epoch=epoch, train_loss=train_loss, train_acc=train_acc, val_loss=val_loss,
                            val_acc=val_acc, best=improved, seconds=round(time.perf_counter() - t0, 3))  # fmt: skip
                 log.write(json.dumps(row) + "\n")
@@ -303,6 +348,8 @@ def train(
             "window": int(view.x.shape[1]),
             "dataset": {"path": str(data), "sha256": sha, "protocol": dataset.attrs.get("protocol")},
             "seed": seed,
+            "objects": sorted(objects) if objects else None,
+            "init": None if init is None else {"path": str(init), "weights_sha256": _weights_sha(init)},
             "split": {
                 "fractions": list(split_fractions(arch, val_fraction)),
                 "val_fraction": None if arch == "gru" else val_fraction,
@@ -315,7 +362,7 @@ def train(
             "final_metrics": {"train_loss": train_loss, "train_acc": train_acc, "val_loss": val_loss,
                               "val_acc": val_acc, "best_epoch": best_epoch},  # fmt: skip
         }
-        written = checkpoint.save(model, config, tmp)
+        written = checkpoint.save(model, config, tmp, weights_dtype=weights_dtype)
         tmp.chmod(0o755)  # mkdtemp makes it private
         if out.exists():
             out.rmdir()  # empty (checked above)
@@ -326,4 +373,4 @@ def train(
     return written
 
 
-__all__ = ["ARCHS", "DEFAULTS", "DELTAS", "Split", "data_view", "file_sha256", "split_fractions", "train"]
+__all__ = ["ARCHS", "DEFAULTS", "DELTAS", "Split", "data_view", "file_sha256", "select_objects", "split_fractions", "train"]
