@@ -118,24 +118,30 @@ def test_clone_continues_bit_identically(env_id, options, clone):
 
 
 # -- actions ----------------------------------------------------------------------------
-BAD_ACTIONS = {
-    "nan": (np.r_[np.zeros(6), np.nan], "NaN or inf"),
-    "inf": (np.r_[np.inf, np.zeros(6)], "NaN or inf"),
-    "-inf": (np.r_[np.zeros(3), -np.inf, np.zeros(3)], "NaN or inf"),
-    "short": (np.zeros(6), "shape (6,)"),
-    "long": (np.zeros(8), "shape (8,)"),
-    "batched": (np.zeros((1, 7)), "shape (1, 7)"),
-    "scalar": (0.0, "shape ()"),
-}
+BAD_ACTIONS = ("nan", "inf", "-inf", "short", "long", "batched", "scalar")
+
+
+def bad_action(kind: str, n: int) -> tuple[np.ndarray, str]:
+    """A malformed action for an ``(n,)`` action space and the error it must raise."""
+    bad = {
+        "nan": (np.r_[np.zeros(n - 1), np.nan], "NaN or inf"),
+        "inf": (np.r_[np.inf, np.zeros(n - 1)], "NaN or inf"),
+        "-inf": (np.r_[np.zeros(n // 2), -np.inf, np.zeros(n - n // 2 - 1)], "NaN or inf"),
+        "short": (np.zeros(n - 1), f"shape ({n - 1},)"),
+        "long": (np.zeros(n + 1), f"shape ({n + 1},)"),
+        "batched": (np.zeros((1, n)), f"shape (1, {n})"),
+        "scalar": (0.0, "shape ()"),
+    }
+    return bad[kind]
 
 
 @cases
-@pytest.mark.parametrize("kind", list(BAD_ACTIONS))
+@pytest.mark.parametrize("kind", BAD_ACTIONS)
 def test_invalid_action_raises_and_steps_nothing(env_id, options, kind):
-    action, message = BAD_ACTIONS[kind]
     env, twin = make(env_id, options), make(env_id, options)
+    action, message = bad_action(kind, env.action_space.shape[0])
     env.reset(seed=5), twin.reset(seed=5)
-    good = np.full(7, 0.3, dtype=np.float32)
+    good = np.full(env.action_space.shape, 0.3, dtype=np.float32)
     env.step(good), twin.step(good)
     before = sim_snapshot(env)
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
@@ -152,7 +158,7 @@ def test_out_of_range_actions_are_clipped(env_id, options):
     space = copy.deepcopy(wild.action_space)
     space.seed(6)
     for step in range(10):
-        action = np.full(7, 5.0, dtype=np.float32) if step == 0 else 5.0 * space.sample()
+        action = np.full(space.shape, 5.0, dtype=np.float32) if step == 0 else 5.0 * space.sample()
         clipped = np.clip(action, -1.0, 1.0)
         assert_bit_identical(wild.step(action), tame.step(clipped), f"step {step}")
 
@@ -208,14 +214,15 @@ def test_divergence_truncates_and_next_reset_is_clean(
     for _ in range(3):
         env.step(env.action_space.sample())
     blow_up(env.unwrapped.sim.data)
-    obs, reward, terminated, truncated, info = env.step(np.zeros(7, dtype=np.float32))
+    zeros = np.zeros(env.action_space.shape, dtype=np.float32)
+    obs, reward, terminated, truncated, info = env.step(zeros)
     assert truncated is True and terminated is False
     assert isinstance(info["physics_error"], str) and info["physics_error"]
     assert reward == 0.0 == sum(info["reward_terms"].values())
     assert env.observation_space.contains(obs)
     assert all(np.isfinite(v).all() for v in obs.values())
     with pytest.raises(RuntimeError):  # the episode is over: reset first
-        env.step(np.zeros(7, dtype=np.float32))
+        env.step(zeros)
     fresh = make(env_id, options)
     for step, (a, b) in enumerate(zip(rollout(env, 9, 30), rollout(fresh, 9, 30))):
         assert all(np.isfinite(v).all() for v in a[0].values())

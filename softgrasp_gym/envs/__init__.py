@@ -7,6 +7,7 @@ import gymnasium as gym
 #: (id, entry point, max_episode_steps)
 TASKS: tuple[tuple[str, str, int], ...] = (
     ("softgrasp/GraspLift-v0", "softgrasp_gym.envs.grasp_lift:GraspLiftEnv", 700),
+    ("softgrasp/SlipHold-v0", "softgrasp_gym.envs.slip_hold:SlipHoldEnv", 400),
 )
 
 

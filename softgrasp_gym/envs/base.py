@@ -118,6 +118,21 @@ class SoftGraspEnv(gym.Env):
     def _on_reset(self) -> None:
         """Reset task bookkeeping after the simulation is placed."""
 
+    def _mass_range(self, object_name: str) -> tuple[float, float]:
+        """Range of the object's total mass (kg) this episode is drawn from."""
+        return self.options.mass_range or self.options.default_mass(object_name)
+
+    def _scenario_mass(self, object_name: str, mass: float, scenario) -> float:
+        """The object's mass once the scenario is applied (``mass`` adds to the base mass)."""
+        if scenario.added_mass is not None:
+            return OBJECTS[object_name].base_mass + scenario.added_mass
+        return mass
+
+    def _apply_action(self, action: np.ndarray) -> float:
+        """Act on the wrist target; return the closure command in [0, 1] for this step."""
+        self._move_wrist(action[:6])
+        return 0.5 * (action[6] + 1.0)
+
     def _failure_info(self) -> dict[str, Any]:
         """Task info to report when an episode ends on a physics error."""
         return {"is_success": False}
@@ -130,14 +145,13 @@ class SoftGraspEnv(gym.Env):
         rng = self.np_random
         object_name = self.options.objects[int(rng.integers(len(self.options.objects)))]
         obj = OBJECTS[object_name]
-        lo, hi = self.options.mass_range or self.options.default_mass(object_name)
+        lo, hi = self._mass_range(object_name)
         mass = float(rng.uniform(lo, hi))
         flo, fhi = self.options.friction_range or (obj.friction, obj.friction)
         friction = float(rng.uniform(flo, fhi))
         scenarios = self.options.scenario
         scenario = draw_scenario(scenarios[int(rng.integers(len(scenarios)))], self.options.scenario_spec, rng)
-        if scenario.added_mass is not None:
-            mass = obj.base_mass + scenario.added_mass
+        mass = self._scenario_mass(object_name, mass, scenario)
         state = self._initial_state(object_name)
         self.sim.reset(rng, object_name, mass, friction, **state)
         apply_scenario(self.sim, scenario)
@@ -163,9 +177,9 @@ class SoftGraspEnv(gym.Env):
         if self._last_obs is None:
             raise RuntimeError("call reset() before step() (and after a physics error)")
         action = check_action(action, self.action_space)
-        self._move_wrist(action[:6])
+        closure = self._apply_action(action)
         try:
-            self.sim.step(0.5 * (action[6] + 1.0))
+            self.sim.step(closure)
         except PhysicsError as error:
             terms = {name: 0.0 for name in self.reward_terms}
             info = self._info({**self._failure_info(), "physics_error": str(error), "reward_terms": terms})

@@ -230,6 +230,28 @@ class GraspSimulation:
         c = self._require()
         c.model.actuator_forcerange[c.hand.actuator_id, 1] = c.max_force * fraction
 
+    def effort_limit(self) -> float:
+        """The closure actuator's current force limit as a fraction of nominal."""
+        c = self._require()
+        return float(c.model.actuator_forcerange[c.hand.actuator_id, 1] / c.max_force)
+
+    def hand_normal_force(self) -> float:
+        """Total normal force (N) of all hand-object contacts (``mj_contactForce``)."""
+        c = self._require()
+        ncon = c.data.ncon
+        if ncon == 0:
+            return 0.0
+        geoms = c.data.contact.geom[:ncon]
+        is_obj = c.is_object_geom[geoms]
+        part = c.hand.geom_to_part[geoms]
+        other_part = np.where(is_obj[:, 0], part[:, 1], part[:, 0])
+        wrench = np.empty(6)
+        total = 0.0
+        for i in np.flatnonzero(is_obj.any(axis=1) & (other_part >= 0)):
+            mujoco.mj_contactForce(c.model, c.data, int(i), wrench)
+            total += wrench[0]
+        return float(total)
+
     def apply_object_force(self, force: np.ndarray) -> None:
         """Add a world-frame force (N) at the object's centre of mass for this period."""
         c = self._require()

@@ -42,3 +42,13 @@ def drop(dropped: bool, penalty: float = 20.0) -> float:
 def control_cost(action: np.ndarray, weight: float = 0.01) -> float:
     """Quadratic penalty on the normalised action, in [-weight * dim, 0]."""
     return -weight * float(np.dot(action, action))
+
+
+def effort_cost(effort: float, weight: float = 0.3) -> float:
+    """Per-step cost of the grip: ``-weight`` x motor force as a fraction of nominal."""
+    return -weight * float(effort)
+
+
+def crush(crushed: bool, penalty: float = 100.0) -> float:
+    """One-off penalty when a fragile object is squeezed beyond its force limit."""
+    return -penalty if crushed else 0.0
