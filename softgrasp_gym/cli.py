@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
 import pathlib
 import sys
 
 from softgrasp_gym.datasets import cli as dataset_cli
-from softgrasp_gym.arguments import non_negative_int
+from softgrasp_gym.arguments import non_negative_int, positive_int
 from softgrasp_gym.models.hands import HANDS
 from softgrasp_gym.models.objects import OBJECTS
 
@@ -32,7 +33,95 @@ def _parser() -> argparse.ArgumentParser:
         add_help=False, prefix_chars="+",
     )  # fmt: skip
     predictor.add_argument("argv", nargs=argparse.REMAINDER)
+    _add_agent_parsers(sub)
     return parser
+
+
+def _json_object(text: str) -> dict:
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not valid JSON: {exc}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError("must be a JSON object of gym.make options")
+    return value
+
+
+def _add_agent_parsers(sub) -> None:
+    """``train``, ``evaluate`` and ``leaderboard`` (need the train extra when run)."""
+    train = sub.add_parser("train", help="train an SB3 agent (hyper-parameters from agents/hyperparams/<algo>.yml)")
+    train.add_argument("--algo", required=True, choices=("ppo", "sac"))
+    train.add_argument("--env", required=True, help="env id, e.g. softgrasp/SlipHold-v0")
+    train.add_argument("--seed", type=non_negative_int, default=0)
+    train.add_argument("--timesteps", type=positive_int, default=None, help="default: the hyper-parameters' n_timesteps")
+    train.add_argument("--out", type=pathlib.Path, required=True, help="run directory (model.zip, run.json, ...)")
+    train.add_argument("--predictor-observation", nargs="?", const="default", default=None, metavar="PREDICTOR",
+                       help="add the failure predictor's features (a pretrained name or checkpoint directory)")
+    train.add_argument("--env-options", type=_json_object, default={}, help="gym.make options as JSON")
+    train.add_argument("--hyperparams", type=pathlib.Path, default=None, help="YAML file instead of the shipped one")
+    train.add_argument("--eval-episodes", type=positive_int, default=5, help="episodes per evaluation callback")
+    train.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    evaluate = sub.add_parser("evaluate", help="success, drop and crush rates, mean effort, episodes/s of a policy")
+    evaluate.add_argument("--policy", required=True,
+                          help="random | no_reaction | max_grip | predictor_trigger | PATH.zip (trusted files only)")
+    evaluate.add_argument("--env", required=True)
+    evaluate.add_argument("--episodes", type=positive_int, default=20)
+    evaluate.add_argument("--seed", type=non_negative_int, default=0, help="root of the episode seeds")
+    evaluate.add_argument("--env-options", type=_json_object, default={})
+    evaluate.add_argument("--predictor", default=None, help="predictor of predictor_trigger (name or directory)")
+    evaluate.add_argument("--out", type=pathlib.Path, default=None, help="also write the results as JSON")
+    board = sub.add_parser("leaderboard", help="run a leaderboard entry or render the tables")
+    bsub = board.add_subparsers(dest="leaderboard_command", required=True)
+    run = bsub.add_parser("run", help="evaluate a policy on a task's benchmark spec, write its results JSON")
+    run.add_argument("--task", required=True, help="spec name, e.g. SlipHold-v0")
+    run.add_argument("--entry", required=True, help="entry name (the results file's name)")
+    run.add_argument("--policy", required=True, help="as for softgrasp evaluate")
+    run.add_argument("--group", default=None, help="method name shared by entries over training seeds")
+    run.add_argument("--predictor", default=None)
+    run.add_argument("--root", type=pathlib.Path, default=pathlib.Path("leaderboards"))
+    run.add_argument("--episodes", type=positive_int, default=None, help="override the spec's count (smoke tests)")
+    render = bsub.add_parser("render", help="write leaderboards/README.md from every results file")
+    render.add_argument("--root", type=pathlib.Path, default=pathlib.Path("leaderboards"))
+
+
+def _predictor_name(value: str | None) -> str | None:
+    if value != "default":
+        return value
+    from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR
+
+    return DEFAULT_PREDICTOR
+
+
+def _run_agents(args) -> int:
+    if args.command == "train":
+        from softgrasp_gym.agents.training import train
+
+        train(args.algo, args.env, args.seed, args.out, timesteps=args.timesteps,
+              predictor=_predictor_name(args.predictor_observation), env_options=args.env_options,
+              hyperparams_path=args.hyperparams, eval_episodes=args.eval_episodes,
+              progress_bar=False if args.no_progress else None,
+              arguments={k: str(v) if isinstance(v, pathlib.Path) else v for k, v in vars(args).items()})
+    elif args.command == "evaluate":
+        from softgrasp_gym.agents.evaluation import evaluate
+
+        result = evaluate(args.policy, args.env, args.episodes, args.seed, args.env_options, args.predictor)
+        for name, value in result["metrics"].items():
+            print(f"{name:>13}: {value:.3f}")
+        print(f"   episodes/s: {result['episodes_per_second']:.2f}")
+        if args.out is not None:
+            from softgrasp_gym.leaderboard import write_atomic
+
+            write_atomic(args.out, json.dumps(result, indent=2) + "\n")
+    elif args.leaderboard_command == "run":
+        from softgrasp_gym.leaderboard import run_entry
+
+        print(run_entry(args.task, args.entry, args.policy, root=args.root, group=args.group,
+                        predictor=args.predictor, episodes=args.episodes))
+    else:
+        from softgrasp_gym.leaderboard import render
+
+        print(render(args.root))
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,6 +140,12 @@ def main(argv: list[str] | None = None) -> int:
         from softgrasp_gym.predictor.cli import main as predictor_main
 
         return predictor_main(args.argv)
+    elif args.command in ("train", "evaluate", "leaderboard"):
+        try:
+            return _run_agents(args)
+        except ValueError as error:
+            print(f"softgrasp {args.command}: error: {error}", file=sys.stderr)
+            return 2
     return 0
 
 

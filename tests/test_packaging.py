@@ -24,6 +24,7 @@ def test_wheel_has_one_top_level_name(tmp_path):
     assert "softgrasp_gym/agents/__init__.py" in names
     assert "softgrasp_gym/wrappers/__init__.py" in names
     assert "softgrasp_gym/agents/scripted.py" in names
+    assert "softgrasp_gym/agents/hyperparams/ppo.yml" in names
     (info,) = dist_info
     top_level = zipfile.ZipFile(wheel).read(f"{info}/top_level.txt").decode().split()
     assert top_level == ["softgrasp_gym"]

@@ -21,6 +21,15 @@ Domain randomisation:
   damping_scale)``: per-episode factors on the object's mass/inertia and friction and the
   hand's joint stiffness and damping, reported in ``info["randomization"]``.
 
+Failure predictor (needs the ``train`` extra; imported on first use, see ``wrappers/predictor.py``):
+
+* :class:`FailurePredictorObservation` ``(env, predictor=DEFAULT_PREDICTOR)``: adds the online
+  predictor's ``failure_probs``, ``failure_trigger`` and ``time_since_trigger``.
+* :class:`FailurePredictorReward` ``(env, predictor=None, weight=1.0, potential=True,
+  gamma=0.99)``: the ``"predictor"`` shaping term from the predicted failure risk.
+* :class:`VecFailurePredictor` ``(venv, predictor, observation=True, reward=False)``: both for
+  an SB3 ``VecEnv``, one batched forward pass per vector step.
+
 Example::
 
     import gymnasium as gym
@@ -35,4 +44,19 @@ Example::
 from softgrasp_gym.wrappers.randomization import DomainRandomization
 from softgrasp_gym.wrappers.sensors import IMUWindow, SensorDropout, SensorLatency, SensorNoise
 
-__all__ = ["DomainRandomization", "IMUWindow", "SensorDropout", "SensorLatency", "SensorNoise"]
+_PREDICTOR_NAMES = (
+    "DEFAULT_PREDICTOR",
+    "FailurePredictorObservation",
+    "FailurePredictorReward",
+    "VecFailurePredictor",
+)
+
+__all__ = ["DomainRandomization", "IMUWindow", "SensorDropout", "SensorLatency", "SensorNoise", *_PREDICTOR_NAMES]
+
+
+def __getattr__(name: str):
+    if name in _PREDICTOR_NAMES:  # torch and SB3 only when asked for
+        from softgrasp_gym.wrappers import predictor
+
+        return getattr(predictor, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

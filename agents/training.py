@@ -1,0 +1,198 @@
+"""Stable-Baselines3 training of softgrasp tasks (``softgrasp train``).
+
+A run trains ``algo`` on ``env_id`` with the hyper-parameters of ``agents/hyperparams``
+on ``n_envs`` environments in one process (``DummyVecEnv``, one torch thread: the env's
+physics dominates), with an evaluation callback (``EvalCallback``, 5 times a run, 5 episodes
+by default, best model kept), checkpoints (``CheckpointCallback``), TensorBoard logs when ``tensorboard`` is
+installed and a progress bar when ``tqdm`` and ``rich`` are. It writes into ``out``:
+
+* ``model.zip``: the final model; ``best/best_model.zip``, ``checkpoints/``, ``eval/``, ``tb/``;
+* ``run.json``: algorithm, env id and options, seed, budget, the typed hyper-parameters,
+  the observation wrappers (what evaluation must rebuild), the arguments and the command
+  line, package versions, wall time.
+
+Everything is seeded from ``seed``: SB3's ``set_random_seed`` (Python, numpy, torch), the
+training envs (``seed + i``) and the evaluation env (``seed + 10_000``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+import pathlib
+import sys
+import time
+from typing import Any, Callable
+
+import gymnasium as gym
+
+from softgrasp_gym.agents.hyperparams import load_hyperparams
+
+EVAL_SEED_OFFSET = 10_000
+EVAL_EPISODES = 5
+N_EVALUATIONS = 5
+N_CHECKPOINTS = 4
+
+
+def algorithms() -> dict[str, type]:
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}
+
+
+def check_env_id(env_id: str) -> None:
+    import softgrasp_gym  # noqa: F401  (registers the tasks)
+
+    if env_id not in gym.registry:
+        known = sorted(k for k in gym.registry if k.startswith("softgrasp/"))
+        raise ValueError(f"unknown env id {env_id!r}; expected one of {known}")
+
+
+@dataclasses.dataclass(frozen=True)
+class ObservationSetup:
+    """The observation wrappers of a run, rebuilt identically for evaluation.
+
+    Attributes:
+        imu_window: observe the last ``k`` IMU samples (:class:`~softgrasp_gym.wrappers.IMUWindow`).
+        predictor: add :class:`~softgrasp_gym.wrappers.FailurePredictorObservation`
+            features from this predictor (a pretrained name or checkpoint directory).
+    """
+
+    imu_window: int | None = None
+    predictor: str | None = None
+
+    def wrap(self, env: gym.Env, *, predictor: bool = True) -> gym.Env:
+        """Wrap one env (with ``predictor=False`` the predictor is left to a vector wrapper)."""
+        from softgrasp_gym.wrappers import IMUWindow
+
+        if self.imu_window is not None:
+            env = IMUWindow(env, self.imu_window)
+        if predictor and self.predictor is not None:
+            from softgrasp_gym.wrappers import FailurePredictorObservation
+
+            env = FailurePredictorObservation(env, self.predictor)
+        return env
+
+    def make_vec(self, env_id: str, n_envs: int, seed: int, env_options: dict[str, Any]):
+        """A seeded ``DummyVecEnv`` with these wrappers (the predictor batched over it)."""
+        from stable_baselines3.common.env_util import make_vec_env
+        from stable_baselines3.common.vec_env import DummyVecEnv
+
+        venv = make_vec_env(
+            env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=DummyVecEnv,
+            wrapper_class=lambda env: self.wrap(env, predictor=False),
+        )
+        if self.predictor is not None:
+            from softgrasp_gym.wrappers import VecFailurePredictor
+
+            venv = VecFailurePredictor(venv, self.predictor)
+        return venv
+
+
+def versions() -> dict[str, str]:
+    from importlib.metadata import version
+
+    return {name: version(name) for name in ("softgrasp-gym", "mujoco", "gymnasium", "stable_baselines3", "torch")}
+
+
+def _write_json(path: pathlib.Path, data: dict[str, Any]) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    tmp.replace(path)
+
+
+def train(
+    algo: str,
+    env_id: str,
+    seed: int,
+    out: str | pathlib.Path,
+    *,
+    timesteps: int | None = None,
+    predictor: str | None = None,
+    env_options: dict[str, Any] | None = None,
+    hyperparams_path: str | pathlib.Path | None = None,
+    eval_episodes: int = EVAL_EPISODES,
+    progress_bar: bool | None = None,
+    arguments: dict[str, Any] | None = None,
+    log: Callable[[str], None] = print,
+) -> pathlib.Path:
+    """Train and save; returns the path of ``model.zip``.
+
+    Args:
+        algo: ``"ppo"`` or ``"sac"``.
+        env_id: registered env id (``softgrasp/SlipHold-v0``).
+        seed: the one seed of the run.
+        out: run directory; refused if it already holds a ``model.zip``.
+        timesteps: training budget (default: the hyper-parameters' ``n_timesteps``).
+        predictor: add the failure predictor's features to the observation.
+        env_options: ``gym.make`` keyword arguments.
+        hyperparams_path: a YAML file instead of ``agents/hyperparams/<algo>.yml``.
+        eval_episodes: episodes per evaluation of the ``EvalCallback``.
+        progress_bar: SB3's progress bar (default: when ``tqdm`` and ``rich`` are installed).
+        arguments: the caller's parsed arguments, recorded in ``run.json``.
+
+    Raises:
+        ValueError: unknown algorithm, env id or hyper-parameter, or an existing run.
+    """
+    import torch
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.utils import set_random_seed
+
+    algos = algorithms()
+    if algo not in algos:
+        raise ValueError(f"unknown algorithm {algo!r}; expected one of {sorted(algos)}")
+    check_env_id(env_id)
+    hp = load_hyperparams(algo, env_id, hyperparams_path)
+    budget = hp.n_timesteps if timesteps is None else int(timesteps)
+    if budget < 1:
+        raise ValueError(f"timesteps must be >= 1, got {timesteps}")
+    out = pathlib.Path(out)
+    if (out / "model.zip").exists():
+        raise ValueError(f"{out} already holds a trained model.zip; choose another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    env_options = dict(env_options or {})
+    setup = ObservationSetup(imu_window=hp.imu_window, predictor=predictor)
+
+    torch.set_num_threads(1)
+    set_random_seed(seed)
+    venv = setup.make_vec(env_id, hp.n_envs, seed, env_options)
+    eval_env = setup.make_vec(env_id, 1, seed + EVAL_SEED_OFFSET, env_options)
+    per_env = max(budget // hp.n_envs, 1)
+    callbacks = [
+        CheckpointCallback(save_freq=max(per_env // N_CHECKPOINTS, 1), save_path=str(out / "checkpoints"), name_prefix="model"),
+        EvalCallback(
+            eval_env, n_eval_episodes=eval_episodes, eval_freq=max(per_env // N_EVALUATIONS, 1),
+            best_model_save_path=str(out / "best"), log_path=str(out / "eval"), deterministic=True, verbose=0,
+        ),
+    ]
+    tensorboard = importlib.util.find_spec("tensorboard") is not None
+    if progress_bar is None:
+        progress_bar = all(importlib.util.find_spec(m) is not None for m in ("tqdm", "rich"))
+    model = algos[algo](
+        hp.policy, venv, seed=seed, verbose=0, device="cpu",
+        tensorboard_log=str(out / "tb") if tensorboard else None, **hp.algorithm_kwargs(),
+    )
+    record = {
+        "algo": algo,
+        "env_id": env_id,
+        "env_options": env_options,
+        "seed": seed,
+        "timesteps": budget,
+        "hyperparams": dataclasses.asdict(hp),
+        "observation": dataclasses.asdict(setup),
+        "arguments": arguments or {},
+        "command": sys.argv,
+        "versions": versions(),
+        "tensorboard": tensorboard,
+    }
+    _write_json(out / "run.json", {**record, "status": "training"})
+    start = time.perf_counter()
+    model.learn(total_timesteps=budget, callback=callbacks, progress_bar=progress_bar)
+    seconds = time.perf_counter() - start
+    model.save(out / "model.zip")
+    venv.close()
+    eval_env.close()
+    _write_json(out / "run.json", {**record, "status": "done", "train_seconds": seconds, "steps_per_second": budget / seconds})
+    log(f"trained {algo} on {env_id} for {budget} steps in {seconds:.0f} s ({budget / seconds:.0f} steps/s): {out / 'model.zip'}")
+    return out / "model.zip"

@@ -1,0 +1,164 @@
+"""Agents: baselines, typed hyper-parameters, evaluation, and the end-to-end training smoke test."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("torch")
+pytest.importorskip("stable_baselines3")
+
+from predictor_fixtures import tiny_predictor  # noqa: E402
+
+import softgrasp_gym  # noqa: E402, F401
+from softgrasp_gym import cli, leaderboard  # noqa: E402
+from softgrasp_gym.agents import MaxGrip, NoReaction, PredictorTrigger, RandomPolicy  # noqa: E402
+from softgrasp_gym.agents.evaluation import episode_seeds, evaluate, load_policy  # noqa: E402
+from softgrasp_gym.agents.hyperparams import PPOHyperparams, SACHyperparams, load_hyperparams  # noqa: E402
+from softgrasp_gym.wrappers import FailurePredictorObservation  # noqa: E402
+
+ENV_ID = "softgrasp/SlipHold-v0"
+REPO = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def slip_net(tmp_path_factory):
+    return tiny_predictor(tmp_path_factory.mktemp("slip") / "net", slip=True)
+
+
+def batch(obs):
+    return {k: v[None] for k, v in obs.items()}
+
+
+# -- baselines ----------------------------------------------------------------------------
+def test_constant_baselines_act_on_the_grip_only():
+    space = gym.make(ENV_ID).action_space
+    obs = {"imu": np.zeros((3, 35, 17, 6), dtype=np.float32)}
+    actions, _ = NoReaction(space).predict(obs)
+    np.testing.assert_array_equal(actions, np.zeros((3, 3)))
+    actions, _ = MaxGrip(space).predict(obs)
+    np.testing.assert_array_equal(actions, [[1.0, 0.0, 0.0]] * 3)
+    a, _ = RandomPolicy(space, seed=3).predict(obs)
+    b, _ = RandomPolicy(space, seed=3).predict(obs)
+    assert a.shape == (3, 3) and np.array_equal(a, b) and space.contains(a[0])
+
+
+def test_a_policy_for_another_action_space_is_refused():
+    grasp_lift = gym.make("softgrasp/GraspLift-v0").action_space
+    for cls in (NoReaction, MaxGrip):
+        with pytest.raises(ValueError, match=r"Box\(-1, 1, \(3,\)\).*\(7,\)"):
+            cls(grasp_lift)
+
+
+def test_predictor_trigger_squeezes_when_the_wrapper_triggers(slip_net):
+    env = FailurePredictorObservation(gym.make(ENV_ID, scenario="none"), slip_net)
+    policy = PredictorTrigger(env.action_space, 1, slip_net)
+    obs, _ = env.reset(seed=0)
+    start = True
+    for step in range(80):
+        action, _ = policy.predict(batch(obs), None, np.array([start]))
+        assert action[0, 0] == (1.0 if obs["failure_trigger"][0] else 0.0), step
+        obs, *_ = env.step(action[0])
+        start = False
+    assert obs["failure_trigger"][0] == 1.0  # fired at the 70th sample: the squeeze was checked
+    with pytest.raises(ValueError, match="episode_start"):
+        policy.predict(batch(obs))
+
+
+# -- hyper-parameters ---------------------------------------------------------------------
+def test_shipped_hyperparams_parse_into_typed_objects():
+    ppo = load_hyperparams("ppo", ENV_ID)
+    assert isinstance(ppo, PPOHyperparams) and ppo.net_arch == (64, 64) and isinstance(ppo.learning_rate, float)
+    kwargs = ppo.algorithm_kwargs()
+    assert "imu_window" not in kwargs and kwargs["policy_kwargs"]["net_arch"] == [64, 64]
+    assert isinstance(load_hyperparams("sac", ENV_ID), SACHyperparams)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("softgrasp/SlipHold-v0: {n_stepz: 5}", "unknown hyper-parameter(s) ['n_stepz']"),
+        ("softgrasp/SlipHold-v0: {learning_rate: \"__import__('os').getcwd()\"}", "learning_rate"),
+        ("softgrasp/SlipHold-v0: {n_envs: 2.5}", "n_envs"),
+        ("softgrasp/SlipHold-v0: {activation: gelu}", "'gelu'"),
+        ("softgrasp/GraspLift-v0: {n_envs: 2}", "no hyper-parameters for env id 'softgrasp/SlipHold-v0'"),
+    ],
+)
+def test_bad_hyperparams_are_clear_errors(tmp_path, text, message):
+    path = tmp_path / "hp.yml"
+    path.write_text(text)
+    with pytest.raises(ValueError) as error:
+        load_hyperparams("ppo", ENV_ID, path)
+    assert message in str(error.value)
+
+
+def test_unknown_algorithm_and_env_are_clear_errors(tmp_path, capsys):
+    with pytest.raises(ValueError, match="unknown algorithm 'dqn'"):
+        load_hyperparams("dqn", ENV_ID)
+    code = cli.main(["train", "--algo", "ppo", "--env", "softgrasp/Nope-v0", "--out", str(tmp_path / "run")])
+    assert code == 2 and "unknown env id 'softgrasp/Nope-v0'" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+    with pytest.raises(SystemExit):
+        cli.main(["train", "--algo", "dqn", "--env", ENV_ID, "--out", str(tmp_path / "run")])
+
+
+# -- evaluation ---------------------------------------------------------------------------
+def test_evaluation_is_seeded_and_reports_the_metrics():
+    a = evaluate("no_reaction", ENV_ID, 2, seed=4)
+    b = evaluate("no_reaction", ENV_ID, 2, seed=4)
+    assert a["records"] == b["records"]
+    assert [r["seed"] for r in a["records"]] == episode_seeds(4, 2)
+    assert set(a["metrics"]) == {"success_rate", "drop_rate", "crush_rate", "mean_effort", "mean_return", "mean_length"}
+    assert a["episodes_per_second"] > 0
+
+
+def test_unknown_policies_are_clear_errors(tmp_path):
+    with pytest.raises(ValueError, match="unknown policy 'greedy'"):
+        load_policy("greedy", ENV_ID, {})
+    with pytest.raises(ValueError, match="does not exist"):
+        load_policy(str(tmp_path / "model.zip"), ENV_ID, {})
+
+
+# -- end to end (the CI training smoke test) ----------------------------------------------
+def test_train_save_load_evaluate_and_leaderboard_end_to_end(tmp_path, slip_net, capsys):
+    hp = tmp_path / "hp.yml"
+    hp.write_text(f"{ENV_ID}: {{n_envs: 2, imu_window: 5, n_steps: 128, batch_size: 128, n_epochs: 2}}\n")
+    run = tmp_path / "run"
+    argv = ["train", "--algo", "ppo", "--env", ENV_ID, "--seed", "1", "--timesteps", "512", "--out", str(run),
+            "--hyperparams", str(hp), "--predictor-observation", str(slip_net), "--eval-episodes", "1", "--no-progress"]
+    assert cli.main(argv) == 0
+    record = json.loads((run / "run.json").read_text())
+    assert record["status"] == "done" and record["seed"] == 1 and record["timesteps"] == 512
+    assert record["observation"] == {"imu_window": 5, "predictor": str(slip_net)}
+    assert record["command"] and record["arguments"]["algo"] == "ppo"
+    assert (run / "best" / "best_model.zip").is_file() and list((run / "checkpoints").glob("*.zip"))
+    # the same run directory is refused, nothing overwritten
+    assert cli.main(argv) == 2 and "already holds" in capsys.readouterr().err
+
+    out = tmp_path / "eval.json"
+    assert cli.main(["evaluate", "--policy", str(run / "model.zip"), "--env", ENV_ID, "--episodes", "2",
+                     "--out", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["episodes"] == 2 and 0.0 <= result["metrics"]["success_rate"] <= 1.0
+
+    root = tmp_path / "boards"
+    shutil.copytree(REPO / "leaderboards" / "specs", root / "specs")
+    assert cli.main(["leaderboard", "run", "--task", "SlipHold-v0", "--entry", "smoke", "--policy",
+                     str(run / "model.zip"), "--root", str(root), "--episodes", "2"]) == 0
+    doc = json.loads((root / "results" / "SlipHold-v0" / "smoke.json").read_text())
+    leaderboard.validate_results(doc, leaderboard.load_spec("SlipHold-v0", root))
+    assert doc["policy"] == "run" and doc["episodes"] == 2
+    assert cli.main(["leaderboard", "render", "--root", str(root)]) == 0
+    assert "| 1 | smoke |" in (root / "README.md").read_text()
+
+    # a model trained with the predictor observation cannot act in the plain env
+    other = tmp_path / "plain"
+    (other).mkdir()
+    shutil.copy(run / "model.zip", other / "model.zip")
+    (other / "run.json").write_text(json.dumps({**record, "observation": {"imu_window": 5, "predictor": None}}))
+    with pytest.raises(ValueError, match="observes"):
+        load_policy(str(other / "model.zip"), ENV_ID, {})

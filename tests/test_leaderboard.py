@@ -1,0 +1,145 @@
+"""Leaderboard: spec validation, confidence intervals, results schema, atomic writes, rendering."""
+
+from __future__ import annotations
+
+import copy
+import json
+import pathlib
+import shutil
+
+import numpy as np
+import pytest
+
+from softgrasp_gym import leaderboard
+from softgrasp_gym.leaderboard import bootstrap_mean, load_spec, render, validate_results, wilson
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+TASK = "SlipHold-v0"
+
+
+@pytest.fixture
+def root(tmp_path):
+    shutil.copytree(REPO / "leaderboards" / "specs", tmp_path / "specs")
+    return tmp_path
+
+
+def results(spec, entry: str, success: float, group: str | None = None) -> dict:
+    seeds = [1, 2, 3, 4]
+    metrics = {m.name: {"value": 0.5, "ci95": [0.1, 0.9]} for m in spec.metrics}
+    metrics["success_rate"] = {"value": success, "ci95": [0.0, 1.0]}
+    return {
+        "schema_version": 1, "task": spec.task, "spec_version": spec.spec_version, "env_id": spec.env_id,
+        "entry": entry, "policy": entry, "group": group, "versions": {"softgrasp-gym": "0.1.0", "mujoco": "4.0.1"},
+        "commit": "abc", "created": "2026-12-13T00:00:00+00:00", "root_seed": spec.root_seed, "seeds": seeds,
+        "episodes": len(seeds), "metrics": metrics, "episodes_per_second": 1.0,
+    }
+
+
+def test_shipped_spec_is_valid_and_tied_to_the_env_version():
+    spec = load_spec(TASK, REPO / "leaderboards")
+    assert spec.env_id == "softgrasp/SlipHold-v0" and spec.env_version == 0 and spec.primary == "success_rate"
+    assert {m.name: m.direction for m in spec.metrics}["crush_rate"] == "lower"
+    assert spec.options["objects"] == spec.object_split["objects"]
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda s: s.replace("env_version: 0", "env_version: 1"), "is not version env_version=1"),
+        (lambda s: s.replace("primary: success_rate", "primary: speed"), "primary metric 'speed'"),
+        (lambda s: s.replace("direction: lower", "direction: down", 1), "direction"),
+        (lambda s: s + "extra: 1\n", "expected exactly the keys"),
+    ],
+)
+def test_bad_specs_are_clear_errors(root, edit, message):
+    path = root / "specs" / f"{TASK}.yml"
+    path.write_text(edit(path.read_text()))
+    with pytest.raises(ValueError, match=message):
+        load_spec(TASK, root)
+
+
+def test_unknown_task_is_a_clear_error(root):
+    with pytest.raises(ValueError, match="no benchmark spec for task 'Nope-v0'"):
+        load_spec("Nope-v0", root)
+
+
+def test_wilson_interval():
+    low, high = wilson(5, 10)
+    assert low == pytest.approx(0.2366, abs=1e-4) and high == pytest.approx(0.7634, abs=1e-4)
+    assert wilson(0, 20)[0] == 0.0 and wilson(20, 20)[1] == 1.0
+    assert 0.0 < wilson(0, 20)[1] < 0.2
+
+
+def test_bootstrap_interval_is_seeded_and_covers_the_mean():
+    values = np.random.default_rng(0).normal(3.0, 1.0, size=50)
+    a, b = bootstrap_mean(values, seed=1), bootstrap_mean(values, seed=1)
+    assert a == b and a[0] < values.mean() < a[1]
+    assert a[1] - a[0] == pytest.approx(2 * 1.96 * values.std() / np.sqrt(50), rel=0.2)
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda d: d.pop("commit"), "expected exactly the keys"),
+        (lambda d: d.update(spec_version=99), "spec v99"),
+        (lambda d: d["metrics"]["success_rate"].update(ci95=[0.7, 0.9]), "inside its"),
+        (lambda d: d.update(seeds=[1, 2]), "4 integer episode seeds"),
+        (lambda d: d["metrics"].pop("crush_rate"), "differ from the spec"),
+        (lambda d: d["versions"].pop("mujoco"), "mujoco"),
+    ],
+)
+def test_schema_rejects_bad_results(root, edit, message):
+    spec = load_spec(TASK, root)
+    doc = results(spec, "a", 0.5)
+    validate_results(copy.deepcopy(doc), spec)
+    edit(doc)
+    with pytest.raises(ValueError, match=message):
+        validate_results(doc, spec)
+
+
+def test_render_ranks_entries_and_groups(root):
+    spec = load_spec(TASK, root)
+    folder = root / "results" / TASK
+    folder.mkdir(parents=True)
+    for entry, success, group in (("low", 0.2, None), ("ppo-1", 0.6, "ppo"), ("ppo-2", 0.8, "ppo")):
+        (folder / f"{entry}.json").write_text(json.dumps(results(spec, entry, success, group)))
+    text = render(root).read_text()
+    rows = [line for line in text.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert [row.split(" | ")[1] for row in rows] == ["ppo-2", "ppo-1", "low"]
+    assert "| ppo | 2 | 0.700 +- 0.141 |" in text
+
+
+def test_a_bad_results_file_fails_render_and_leaves_the_table(root):
+    spec = load_spec(TASK, root)
+    folder = root / "results" / TASK
+    folder.mkdir(parents=True)
+    (folder / "ok.json").write_text(json.dumps(results(spec, "ok", 0.5)))
+    render(root)
+    before = (root / "README.md").read_text()
+    bad = results(spec, "bad", 0.5)
+    del bad["seeds"]
+    (folder / "bad.json").write_text(json.dumps(bad))
+    with pytest.raises(ValueError, match="bad.json"):
+        render(root)
+    assert (root / "README.md").read_text() == before
+
+
+def test_atomic_write_leaves_nothing_half_written(tmp_path, monkeypatch):
+    path = tmp_path / "out" / "r.json"
+    leaderboard.write_atomic(path, "first")
+
+    def boom(*args):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(leaderboard.os, "replace", boom)
+    with pytest.raises(OSError):
+        leaderboard.write_atomic(path, "second")
+    assert path.read_text() == "first" and sorted(p.name for p in path.parent.iterdir()) == ["r.json"]
+
+
+def test_a_failed_run_writes_no_results(root):
+    with pytest.raises(ValueError, match="unknown policy"):
+        leaderboard.run_entry(TASK, "x", "no_such_policy", root=root, episodes=1)
+    with pytest.raises(ValueError, match="entry name"):
+        leaderboard.run_entry(TASK, "../x", "no_reaction", root=root, episodes=1)
+    assert not (root / "results").exists()

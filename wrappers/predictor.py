@@ -1,0 +1,328 @@
+"""Failure-predictor wrappers: a trained predictor's output in the observation or the reward.
+
+The predictor runs online as on the real glove (:class:`~softgrasp_gym.predictor.OnlinePredictor`,
+the paper's 5 Hz FIFO and ``k``-in-a-row trigger): at every step it is fed the newest sample
+of the policy's (noisy) observation, ``obs["imu"][-1]``; at reset it is restarted (zero FIFO)
+and fed nothing, so each episode is predicted from its first step on. Before the first
+decision the class probabilities read "success" with certainty (no evidence of a slip).
+
+* :class:`FailurePredictorObservation`: adds ``failure_probs`` (class probabilities,
+  ``(n_classes,)``), ``failure_trigger`` (1 once the trigger fired this episode) and
+  ``time_since_trigger`` (s, 0 before the trigger, capped at 10 s).
+* :class:`FailurePredictorReward`: adds the shaping term ``"predictor"`` to the reward and
+  to ``info["reward_terms"]``, from the predicted risk ``r = 1 - p(success)``: with
+  ``potential=True`` (default) ``gamma * phi' - phi`` with ``phi = -weight * r`` (``phi' = 0``
+  on termination), which leaves the optimal policies unchanged (Ng et al. 1999); otherwise
+  ``-weight * r'``. Stacked on a :class:`FailurePredictorObservation` it reuses its decisions.
+* :class:`VecFailurePredictor`: the same for a Stable-Baselines3 ``VecEnv``, one batched
+  forward pass per vector step (the per-env wrappers' numbers, up to float rounding of
+  batched matrix products); SB3's auto-reset is handled (``terminal_observation`` gets the
+  features of the last step).
+
+``predictor`` is a pretrained name (:func:`softgrasp_gym.predictor.load_pretrained`), a
+checkpoint directory (:func:`softgrasp_gym.predictor.load`) or a ``(model, config)`` pair.
+Needs the ``train`` extra (torch).
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from softgrasp_gym.wrappers.sensors import _imu_space
+
+#: The predictor SlipHold's wrappers and baselines use unless told otherwise.
+DEFAULT_PREDICTOR = "softhand-averta17-gru1"
+MAX_TIME_SINCE_TRIGGER = 10.0  # s, cap of the ``time_since_trigger`` feature
+FEATURE_KEYS = ("failure_probs", "failure_trigger", "time_since_trigger")
+
+
+def resolve_predictor(predictor: Any) -> tuple[Any, dict[str, Any]]:
+    """``(model, config)`` from a pretrained name, a checkpoint directory or such a pair."""
+    from softgrasp_gym import predictor as package
+
+    if isinstance(predictor, tuple) and len(predictor) == 2:
+        model, config = predictor
+        if not isinstance(model, package.IMUNet) or not isinstance(config, dict):
+            raise ValueError(f"a (model, config) predictor needs an IMUNet and a dict, got {predictor!r}")
+        return model, config
+    if not isinstance(predictor, (str, os.PathLike)):
+        raise ValueError(
+            f"predictor must be a pretrained name, a checkpoint directory or (model, config), got {predictor!r}"
+        )
+    if pathlib.Path(predictor).is_dir():
+        return package.load(predictor)
+    load_pretrained = getattr(package, "load_pretrained", None)
+    if load_pretrained is None:
+        raise ValueError(f"predictor {str(predictor)!r} is not a checkpoint directory, and no pretrained weights ship")
+    try:
+        return load_pretrained(str(predictor))
+    except (KeyError, ValueError, FileNotFoundError) as error:
+        raise ValueError(
+            f"predictor {str(predictor)!r} is neither a checkpoint directory nor a pretrained name: {error}"
+        ) from error
+
+
+class PredictorFeatures:
+    """One :class:`OnlinePredictor` over ``n_envs`` environments and the features it yields."""
+
+    def __init__(self, predictor: Any, n_envs: int, *, mode: str = "windowed", k: int = 5, inference_rate: float = 5.0):
+        from softgrasp_gym.predictor import OnlinePredictor
+
+        model, config = resolve_predictor(predictor)
+        self.online = OnlinePredictor(model, n_envs, config=config, mode=mode, k=k, inference_rate=inference_rate)
+        self.n_envs = n_envs
+        self.classes = tuple(model.classes)
+        self.n_imu = model.n_imu
+        self.success = self.online.success
+        self.dt = 1.0 / self.online.sample_rate
+        self.probs = np.zeros((n_envs, len(self.classes)), dtype=np.float32)
+        self.triggered = np.zeros(n_envs, dtype=bool)
+        self.trigger_class = np.full(n_envs, -1, dtype=np.int64)
+        self.since = np.zeros(n_envs)
+        self.reset()
+
+    def spaces(self) -> dict[str, spaces.Box]:
+        return {
+            "failure_probs": spaces.Box(0.0, 1.0, shape=(len(self.classes),), dtype=np.float32),
+            "failure_trigger": spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32),
+            "time_since_trigger": spaces.Box(0.0, MAX_TIME_SINCE_TRIGGER, shape=(1,), dtype=np.float32),
+        }
+
+    def check_env_space(self, space: spaces.Box) -> None:
+        if space.shape[1] != self.n_imu:
+            raise ValueError(f"the predictor expects {self.n_imu} IMUs but the env observes {space.shape[1]}")
+
+    def reset(self, indices: Any = None) -> None:
+        idx = np.arange(self.n_envs) if indices is None else np.asarray(indices, dtype=np.int64)
+        self.online.reset(idx)
+        self.probs[idx] = 0.0
+        self.probs[idx, self.success] = 1.0
+        self.triggered[idx] = False
+        self.trigger_class[idx] = -1
+        self.since[idx] = 0.0
+
+    def push(self, samples: np.ndarray) -> np.ndarray:
+        """Feed one sample per env (``(n_envs, n_imu, 6)``); return this push's trigger flags."""
+        was = self.triggered.copy()
+        d = self.online.push(np.asarray(samples, dtype=np.float32))
+        self.probs[d.decided] = d.probs[d.decided]
+        self.since[was] += self.dt
+        self.triggered = d.triggered.copy()
+        self.trigger_class = d.trigger_class.copy()
+        return d.trigger
+
+    def risk(self) -> np.ndarray:
+        return 1.0 - self.probs[:, self.success].astype(np.float64)
+
+    def features(self) -> dict[str, np.ndarray]:
+        """Batched features, ``(n_envs, ...)`` float32."""
+        return {
+            "failure_probs": self.probs.copy(),
+            "failure_trigger": self.triggered.astype(np.float32)[:, None],
+            "time_since_trigger": np.minimum(self.since, MAX_TIME_SINCE_TRIGGER).astype(np.float32)[:, None],
+        }
+
+    def info(self, i: int) -> dict[str, Any]:
+        cls = int(self.trigger_class[i])
+        return {
+            "probs": self.probs[i].copy(),
+            "risk": float(self.risk()[i]),
+            "triggered": bool(self.triggered[i]),
+            "trigger_class": self.classes[cls] if cls >= 0 else None,
+        }
+
+
+def _find(env: gym.Env, kind: type) -> gym.Env | None:
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, kind):
+            return env
+        env = env.env
+    return None
+
+
+class FailurePredictorObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Add the online predictor's probabilities, trigger and time since trigger.
+
+    Observation space: the env's ``Dict`` plus ``failure_probs`` ``Box(0, 1, (n_classes,))``,
+    ``failure_trigger`` ``Box(0, 1, (1,))`` and ``time_since_trigger`` ``Box(0, 10, (1,))``
+    (s), all float32. ``info["predictor"]``: ``probs``, ``risk``, ``triggered``,
+    ``trigger_class``.
+
+    Args:
+        env: env with a ``Dict`` observation holding ``"imu"`` ``(window, n_imu, 6)``.
+        predictor: pretrained name, checkpoint directory or ``(model, config)``.
+        mode, k, inference_rate: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
+
+    Raises:
+        ValueError: no ``"imu"`` Box, an IMU count the predictor was not trained on, or an
+            unknown predictor.
+    """
+
+    def __init__(self, env: gym.Env, predictor: Any = DEFAULT_PREDICTOR, *, mode: str = "windowed",
+                 k: int = 5, inference_rate: float = 5.0) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, predictor=predictor, mode=mode, k=k, inference_rate=inference_rate)
+        gym.Wrapper.__init__(self, env)
+        imu = _imu_space(env)
+        self.predictor = PredictorFeatures(predictor, 1, mode=mode, k=k, inference_rate=inference_rate)
+        self.predictor.check_env_space(imu)
+        clash = sorted(set(FEATURE_KEYS) & set(env.observation_space.spaces))
+        if clash:
+            raise ValueError(f"the observation already has {clash}: wrap with one predictor observation only")
+        self.observation_space = spaces.Dict({**env.observation_space.spaces, **self.predictor.spaces()})
+
+    def _augment(self, obs: dict[str, Any]) -> dict[str, Any]:
+        return {**obs, **{key: value[0] for key, value in self.predictor.features().items()}}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.predictor.reset()
+        return self._augment(obs), {**info, "predictor": self.predictor.info(0)}
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.predictor.push(obs["imu"][-1][None])
+        return self._augment(obs), reward, terminated, truncated, {**info, "predictor": self.predictor.info(0)}
+
+
+def shaping(risk_before: float, risk_after: float, terminated: bool, *, weight: float, potential: bool, gamma: float) -> float:
+    """The ``"predictor"`` reward term for one transition (see the module docs)."""
+    if not potential:
+        return -weight * risk_after
+    after = 0.0 if terminated else -weight * risk_after
+    return gamma * after - (-weight * risk_before)
+
+
+def _check_shaping(weight: float, gamma: float) -> None:
+    if not (np.isfinite(weight) and weight >= 0):
+        raise ValueError(f"weight must be a finite number >= 0, got {weight!r}")
+    if not 0.0 <= gamma <= 1.0:
+        raise ValueError(f"gamma must be in [0, 1], got {gamma!r}")
+
+
+class FailurePredictorReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Shape the reward with the predicted failure risk (term ``"predictor"`` in ``info``).
+
+    Args:
+        env: env with a ``Dict`` observation holding ``"imu"``.
+        predictor: ``None`` reuses an inner :class:`FailurePredictorObservation`'s decisions
+            (and runs :data:`DEFAULT_PREDICTOR` if there is none); otherwise as for it.
+        weight: scale of the risk (>= 0).
+        potential: potential-based shaping (default) or a plain per-step risk penalty.
+        gamma: the learner's discount, for the potential-based form.
+        mode, k, inference_rate: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
+    """
+
+    def __init__(self, env: gym.Env, predictor: Any = None, *, weight: float = 1.0, potential: bool = True,
+                 gamma: float = 0.99, mode: str = "windowed", k: int = 5, inference_rate: float = 5.0) -> None:
+        gym.utils.RecordConstructorArgs.__init__(
+            self, predictor=predictor, weight=weight, potential=potential, gamma=gamma,
+            mode=mode, k=k, inference_rate=inference_rate,
+        )
+        gym.Wrapper.__init__(self, env)
+        _check_shaping(weight, gamma)
+        self.weight, self.potential, self.gamma = float(weight), bool(potential), float(gamma)
+        self.predictor: PredictorFeatures | None = None
+        if predictor is not None or _find(env, FailurePredictorObservation) is None:
+            self.predictor = PredictorFeatures(
+                DEFAULT_PREDICTOR if predictor is None else predictor, 1, mode=mode, k=k, inference_rate=inference_rate
+            )
+            self.predictor.check_env_space(_imu_space(env))
+        self._risk = 0.0
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        if self.predictor is not None:
+            self.predictor.reset()
+        self._risk = 0.0
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if self.predictor is None:
+            risk = info["predictor"]["risk"]
+        else:
+            self.predictor.push(obs["imu"][-1][None])
+            risk = float(self.predictor.risk()[0])
+        term = shaping(self._risk, risk, terminated, weight=self.weight, potential=self.potential, gamma=self.gamma)
+        self._risk = risk
+        terms = {**info.get("reward_terms", {}), "predictor": term}
+        return obs, float(reward) + term, terminated, truncated, {**info, "reward_terms": terms}
+
+
+def _vec_env_wrapper():
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    return VecEnvWrapper
+
+
+class VecFailurePredictor(_vec_env_wrapper()):
+    """Batched predictor features and/or shaping for an SB3 ``VecEnv`` (one forward per step).
+
+    Args:
+        venv: vector env of a ``Dict`` observation holding ``"imu"``.
+        predictor: pretrained name, checkpoint directory or ``(model, config)``.
+        observation: add the :class:`FailurePredictorObservation` features.
+        reward: add the :class:`FailurePredictorReward` term (``weight``, ``potential``,
+            ``gamma`` as there); the shaped term is in ``infos[i]["reward_terms"]["predictor"]``.
+        mode, k, inference_rate: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
+    """
+
+    def __init__(self, venv, predictor: Any = DEFAULT_PREDICTOR, *, observation: bool = True, reward: bool = False,
+                 weight: float = 1.0, potential: bool = True, gamma: float = 0.99, mode: str = "windowed",
+                 k: int = 5, inference_rate: float = 5.0) -> None:
+        if not (observation or reward):
+            raise ValueError("VecFailurePredictor needs observation=True, reward=True or both")
+        _check_shaping(weight, gamma)
+        space = venv.observation_space
+        if not isinstance(space, spaces.Dict) or "imu" not in space.spaces:
+            raise ValueError(f"expected a Dict observation space with an 'imu' entry, got {space}")
+        self.predictor = PredictorFeatures(predictor, venv.num_envs, mode=mode, k=k, inference_rate=inference_rate)
+        self.predictor.check_env_space(space["imu"])
+        if observation:
+            space = spaces.Dict({**space.spaces, **self.predictor.spaces()})
+        super().__init__(venv, observation_space=space)
+        self.observation, self.reward = observation, reward
+        self.weight, self.potential, self.gamma = float(weight), bool(potential), float(gamma)
+        self._risk = np.zeros(venv.num_envs)
+
+    def _augment(self, obs: dict[str, np.ndarray], features: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return {**obs, **features} if self.observation else obs
+
+    def reset(self):
+        obs = self.venv.reset()
+        self.predictor.reset()
+        self._risk[:] = 0.0
+        return self._augment(obs, self.predictor.features())
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        newest = np.stack([
+            (info["terminal_observation"] if done else {"imu": obs["imu"][i]})["imu"][-1]
+            for i, (done, info) in enumerate(zip(dones, infos))
+        ])
+        self.predictor.push(newest)
+        features, risk = self.predictor.features(), self.predictor.risk()
+        rewards = np.asarray(rewards, dtype=np.float64).copy()
+        for i, (done, info) in enumerate(zip(dones, infos)):
+            if self.observation and done:
+                info["terminal_observation"] = {**info["terminal_observation"], **{k: v[i] for k, v in features.items()}}
+            if self.observation:
+                info["predictor"] = self.predictor.info(i)
+            if self.reward:
+                terminated = bool(done) and not info.get("TimeLimit.truncated", False)
+                term = shaping(self._risk[i], float(risk[i]), terminated,
+                               weight=self.weight, potential=self.potential, gamma=self.gamma)
+                rewards[i] = float(rewards[i]) + term
+                info["reward_terms"] = {**info.get("reward_terms", {}), "predictor": term}
+        self._risk = risk.copy()
+        done_idx = np.flatnonzero(dones)
+        if done_idx.size:
+            self.predictor.reset(done_idx)
+            self._risk[done_idx] = 0.0
+        return self._augment(obs, self.predictor.features()), rewards.astype(np.float32), dones, infos
