@@ -33,7 +33,8 @@ def episode_seeds(root: int, n: int) -> list[int]:
 
 @dataclasses.dataclass
 class LoadedPolicy:
-    """A policy, the observation wrappers it expects, and its name."""
+    """A policy, the observation wrappers it expects, and its name (baseline, or run
+    directory, with the predictor it uses)."""
 
     policy: Any
     setup: ObservationSetup
@@ -57,7 +58,10 @@ def load_policy(spec: str, env_id: str, env_options: dict[str, Any], seed: int =
         if spec == "max_grip":
             return LoadedPolicy(baselines.MaxGrip(space), ObservationSetup(), spec)
         if spec == "predictor_trigger":
-            return LoadedPolicy(baselines.PredictorTrigger(space, 1, predictor), ObservationSetup(), spec)
+            from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR
+
+            name = f"{spec} ({predictor or DEFAULT_PREDICTOR})"
+            return LoadedPolicy(baselines.PredictorTrigger(space, 1, predictor), ObservationSetup(), name)
         path = pathlib.Path(spec)
         if path.suffix != ".zip":
             raise ValueError(f"unknown policy {spec!r}; expected one of {BASELINES} or a model .zip")
@@ -76,7 +80,8 @@ def load_policy(spec: str, env_id: str, env_options: dict[str, Any], seed: int =
             raise ValueError(f"{spec} acts in {model.action_space}, but {env_id} expects {env.action_space}")
         if model.observation_space != env.observation_space:
             raise ValueError(f"{spec} observes {model.observation_space}, but the env gives {env.observation_space}")
-        return LoadedPolicy(model, setup, path.parent.name)
+        name = path.parent.name + (f" (+ predictor {setup.predictor})" if setup.predictor else "")
+        return LoadedPolicy(model, setup, name)
     finally:
         probe.close()
 

@@ -250,7 +250,7 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
         "spec_version": spec.spec_version,
         "env_id": spec.env_id,
         "entry": entry,
-        "policy": policy if policy in ("random", "no_reaction", "max_grip", "predictor_trigger") else loaded.name,
+        "policy": loaded.name,
         "group": group,
         "versions": {"softgrasp-gym": version("softgrasp-gym"), "mujoco": version("mujoco")},
         "commit": git_commit(),

@@ -151,7 +151,7 @@ def test_train_save_load_evaluate_and_leaderboard_end_to_end(tmp_path, slip_net,
                      str(run / "model.zip"), "--root", str(root), "--episodes", "2"]) == 0
     doc = json.loads((root / "results" / "SlipHold-v0" / "smoke.json").read_text())
     leaderboard.validate_results(doc, leaderboard.load_spec("SlipHold-v0", root))
-    assert doc["policy"] == "run" and doc["episodes"] == 2
+    assert doc["policy"] == f"run (+ predictor {slip_net})" and doc["episodes"] == 2
     assert cli.main(["leaderboard", "render", "--root", str(root)]) == 0
     assert "| 1 | smoke |" in (root / "README.md").read_text()
 

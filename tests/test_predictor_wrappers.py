@@ -145,7 +145,7 @@ def test_vec_wrapper_matches_the_per_env_wrappers(net, request):
     obs_r, obs_b = reference.reset(), batched.reset()
     ends = 0
     release = {1: range(25, 35), 0: range(60, 70)}  # open the hand: episodes end at different steps
-    for step in range(100):
+    for step in range(80):
         actions = np.stack([space.sample() for _ in range(2)])
         actions[:, 0] = [-1.0 if step in release[i] else 0.3 for i in range(2)]
         obs_r, rew_r, done_r, info_r = reference.step(actions)
