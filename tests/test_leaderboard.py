@@ -66,7 +66,8 @@ def test_unknown_task_is_a_clear_error(root):
 def test_wilson_interval():
     low, high = wilson(5, 10)
     assert low == pytest.approx(0.2366, abs=1e-4) and high == pytest.approx(0.7634, abs=1e-4)
-    assert wilson(0, 20)[0] == 0.0 and wilson(20, 20)[1] == 1.0
+    for n in (20, 100, 137):
+        assert wilson(0, n)[0] == 0.0 and wilson(n, n)[1] == 1.0
     assert 0.0 < wilson(0, 20)[1] < 0.2
 
 
