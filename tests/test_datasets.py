@@ -449,6 +449,27 @@ def test_aligned_segments_leak_nothing_but_the_signal(samples, name, delta, offs
     assert absolute.worst_excess <= 0.1, absolute.summary()
 
 
+@pytest.mark.parametrize("delta", [1.0, 2.0])
+def test_lead_segments_end_delta_before_the_drop_and_leak_nothing(samples, delta):
+    data = samples["averta2021"]
+    segs = segment(data, delta, mode="lead")
+    assert set(segs.length.tolist()) == {140} and not segs.pad.any()  # 2 s, no padding
+    cut = int(round(delta * 70))
+    for k, i in enumerate(segs.trial_index):
+        t = data.trial(int(i))
+        assert segs.end[k] > segs.lift[k]
+        if t.class2 == "failure":
+            assert segs.end[k] == _drop_index(t) - cut
+    assert segs.excluded["drop_before_delta"] == sum(
+        t.class2 == "failure" and _drop_index(t) - cut <= t.sample_index(t.meta["lift_time"]) for t in data
+    )
+    result = leakage_baseline(segs, n_splits=10)
+    assert abs(result.worst_excess) <= 0.03, result.summary()
+    assert np.array_equal(segment(data, delta, mode="lead").x, segs.x)  # success ends are seeded
+    with pytest.raises(ValueError, match="offset applies to mode='aligned' only"):
+        segment(data, delta, mode="lead", offset=-1.0)
+
+
 def test_the_paper_rule_leaks_the_label_through_the_length(samples):
     """Why ``aligned`` is the default: with the paper's rule the length alone predicts the class."""
     segs = segment(samples["arapi2020"], 0.0, mode="paper")

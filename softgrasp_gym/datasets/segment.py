@@ -24,7 +24,15 @@ signals can tell the classes apart; the leakage test in ``tests/test_datasets.py
 it with classifiers that see only those properties. Failures dropping too early for
 ``delta`` are excluded and counted (``excluded["drop_before_delta"]``).
 
-Both rules exclude, and count, trials whose 3-class label is ``None`` (a failure of unknown
+``mode="lead"``, equal lengths, every failure segment ending exactly ``delta`` seconds before
+its drop (the paper's cut, so the network sees the slip as it develops): all segments are
+``length`` long (default :data:`LEAD_LENGTH`); a failure's ends ``delta`` before its drop,
+and must end after the lift start (else it is excluded as ``drop_before_delta``); a
+success's ends at a time after its lift start drawn from the failures' own end times
+(seeded by the trial index), so that end times follow one distribution whatever the class.
+A segment may begin before the lift start (the closing phase).
+
+All rules exclude, and count, trials whose 3-class label is ``None`` (a failure of unknown
 direction) and trials without a lift start. Splits: :func:`stratified_split` (56/24/20,
 stratified by class, seeded).
 """
@@ -38,7 +46,8 @@ import numpy as np
 from softgrasp_gym.datasets.storage import SAMPLE_RATE, Dataset
 from softgrasp_gym.physics.labels import CLASSES_2, CLASSES_3
 
-MODES = ("aligned", "paper")
+MODES = ("aligned", "lead", "paper")
+LEAD_LENGTH = 2.0  # s, default segment length of mode "lead"
 LEAK_FEATURES = ("length", "pad", "start_rel", "end_rel")
 
 
@@ -158,6 +167,40 @@ def _event_index(trial) -> int:
     return onset if onset is not None else trial.sample_index(trial.meta["onset_time"])
 
 
+def _lead_rows(candidates, cut: int, length: float, rate: float, excluded: dict, delta: float):
+    """Rows of mode ``lead``: failures end ``cut`` samples before their drop, successes at
+    an end offset from the lift drawn from the failures' (``numpy`` generator seeded by the
+    trial index, so a trial always gets the same draw)."""
+    n_samples = max(1, int(round(length * rate)))
+    rows, offsets = [], []
+    for trial, lift, event in candidates:
+        if trial.class2 != "failure":
+            continue
+        end = event - cut
+        if end - lift < 1:
+            excluded["drop_before_delta"] += 1
+        elif end - n_samples < 0:
+            excluded["too_short"] += 1
+        else:
+            rows.append((trial, lift, end - n_samples, end))
+            offsets.append(end - lift)
+    if not rows:
+        raise ValueError(
+            f"no failure drops more than delta={delta} s after its lift start, so no failure segment can "
+            f"be made; {len(candidates)} candidate trials, excluded: {excluded}. Pass a smaller delta."
+        )
+    for trial, lift, _ in candidates:
+        if trial.class2 != "success":
+            continue
+        end = lift + offsets[int(np.random.default_rng(trial.index).integers(len(offsets)))]
+        if end - n_samples < 0 or end > len(trial.time):
+            excluded["too_short"] += 1
+            continue
+        rows.append((trial, lift, end - n_samples, end))
+    rows.sort(key=lambda row: row[0].index)
+    return n_samples, rows
+
+
 def segment(
     dataset: Dataset,
     delta: float,
@@ -169,12 +212,14 @@ def segment(
 
     Args:
         delta: seconds cut before the drop (the paper uses 1, 2 and 3); >= 0.
-        mode: ``"aligned"`` (equal lengths and times by construction, leak-free) or
+        mode: ``"aligned"`` (equal lengths and times by construction, leak-free),
+            ``"lead"`` (equal lengths, failures end ``delta`` before the drop) or
             ``"paper"`` (the paper's rule; leaks the label through the length).
-        length: ``aligned`` only: seconds per segment. ``None`` picks the median, over the
-            failures that can hold at least one sample, of the time from the segment start to
-            ``delta`` before their drop (capped so that success segments end ``delta``
-            before the trial end).
+        length: seconds per segment (``aligned`` and ``lead``). ``aligned``: ``None`` picks
+            the median, over the failures that can hold at least one sample, of the time
+            from the segment start to ``delta`` before their drop (capped so that success
+            segments end ``delta`` before the trial end); ``lead``: ``None`` is
+            :data:`LEAD_LENGTH`.
         offset: ``aligned`` only: segment start relative to the lift start (s); negative
             values include the closing phase.
 
@@ -189,7 +234,9 @@ def segment(
     if length is not None and not (np.isfinite(length) and length > 0):
         raise ValueError(f"length must be a positive number of seconds, got {length}")
     if mode == "paper" and (length is not None or offset != 0.0):
-        raise ValueError("length and offset apply to mode='aligned' only")
+        raise ValueError("length and offset apply to modes 'aligned' and 'lead' only")
+    if mode == "lead" and offset != 0.0:
+        raise ValueError("offset applies to mode='aligned' only")
     rate = float(dataset.attrs.get("sample_rate", SAMPLE_RATE))
     cut = int(round(delta * rate))
     excluded = {"no_class3": 0, "no_lift": 0, "drop_before_delta": 0, "too_short": 0}
@@ -215,6 +262,8 @@ def segment(
         if not rows:
             raise ValueError(f"no segment is at least one sample long with delta={delta} s (excluded: {excluded})")
         n_samples = max(end - start for _, _, start, end in rows)
+    elif mode == "lead":
+        n_samples, rows = _lead_rows(candidates, cut, length or LEAD_LENGTH, rate, excluded, delta)
     else:
         shift = int(round(offset * rate))
         if length is None:
@@ -276,4 +325,4 @@ def segment(
     )
 
 
-__all__ = ["MODES", "Segments", "Sequences", "segment", "sequences", "stratified_split"]
+__all__ = ["LEAD_LENGTH", "MODES", "Segments", "Sequences", "segment", "sequences", "stratified_split"]

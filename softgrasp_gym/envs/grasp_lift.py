@@ -65,7 +65,8 @@ class GraspLiftEnv(SoftGraspEnv):
     was first lifted), ``dropped``, ``is_success``.
 
     Version history:
-        v0: first release (MuJoCo 4.0, 70 Hz control, 7 substeps).
+        v0: first release (MuJoCo 4.0, 70 Hz control, 7 substeps, 20 ms contacts; unreleased
+            changes before 0.1.0 stay in v0).
     """
 
     reward_terms = ("reach", "contact", "lift", "hold", "success", "drop", "control")

@@ -33,7 +33,8 @@ def _names(text: str) -> list[str]:
 
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add the ``predictor`` command to the top-level sub-parsers ``sub``."""
-    from softgrasp_gym.predictor.train import ARCHS, DEFAULT_PATIENCE, DELTAS
+    from softgrasp_gym.datasets.segment import MODES
+    from softgrasp_gym.predictor.train import ARCHS, DEFAULT_PATIENCE, DEFAULT_SEGMENT_MODE, DELTAS
 
     pred = sub.add_parser("predictor", help="failure predictors: train, evaluate")
     psub = pred.add_subparsers(dest="predictor_command", required=True)
@@ -52,6 +53,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     tr.add_argument("--batch-size", type=positive_int, default=None, help="override the paper's batch size")
     tr.add_argument("--hparams", type=_hparams, default=None,
                     help='JSON overrides of the network constructor, e.g. \'{"hidden": 8}\' (tiny test models)')
+    tr.add_argument("--segment-mode", choices=MODES, default=DEFAULT_SEGMENT_MODE,
+                    help=f"GRU segments (default {DEFAULT_SEGMENT_MODE}; 'paper' leaks the label, see datasets/segment.py)")
     tr.add_argument("--init", type=pathlib.Path, default=None, help="checkpoint to fine-tune from (keeps its normalisation)")
     tr.add_argument("--objects", type=_names, default=None, help="train on these objects only (comma-separated)")
     tr.add_argument("--weights-dtype", choices=("float32", "float16"), default="float32",
@@ -88,7 +91,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             config = train(args.arch, args.data, args.out, delta=args.delta, epochs=args.epochs, seed=args.seed,
                            patience=None if args.no_early_stopping else args.patience, hparams=args.hparams,
                            lr=args.lr, batch_size=args.batch_size, progress=not args.no_progress, init=args.init,
-                           objects=args.objects, weights_dtype=args.weights_dtype)  # fmt: skip
+                           objects=args.objects, weights_dtype=args.weights_dtype,
+                           segment_mode=args.segment_mode)  # fmt: skip
         except ValueError as error:
             sub.error(str(error))
         m = config["final_metrics"]

@@ -45,7 +45,7 @@ import torch
 
 from softgrasp_gym.predictor import checkpoint
 from softgrasp_gym.predictor.online import OnlinePredictor
-from softgrasp_gym.predictor.train import data_view, file_sha256, select_objects
+from softgrasp_gym.predictor.train import DEFAULT_SEGMENT_MODE, data_view, file_sha256, select_objects
 
 EVALUATION = "evaluation.json"
 COMPARISON = "comparison.md"
@@ -132,7 +132,8 @@ def evaluate(
         same = False  # every item of the restricted file
     seed = int(config.get("seed", 0))
     val_fraction = (config.get("split") or {}).get("val_fraction") or 0.2
-    view = data_view(dataset, arch, config.get("delta"), seed, val_fraction, need_split=same)
+    mode = (config.get("split") or {}).get("segment_mode") or DEFAULT_SEGMENT_MODE
+    view = data_view(dataset, arch, config.get("delta"), seed, val_fraction, need_split=same, segment_mode=mode)
     pos = view.positions["test"] if same else np.arange(len(view.x))
     if len(pos) == 0:
         raise ValueError("nothing to evaluate: the test split is empty")
@@ -238,6 +239,11 @@ def evaluate(
     return result
 
 
+def _trigger_class_of(classes: list[str], trial) -> int:
+    """Index of the class a right trigger names: the slip direction (gru) or ``failure``."""
+    name = trial.class3 if trial.class3 in classes else "failure"
+    return classes.index(name) if name in classes else -1
+
 
 def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate: float = 5.0) -> dict[str, Any]:
     """Replays whole trials through the online loop in both modes (see the module docstring)."""
@@ -267,7 +273,7 @@ def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate
         if t.class2 == "success":
             success_rows.append(step >= 0)
             continue
-        wanted = classes.index(t.class3) if t.class3 in classes else classes.index("failure") if "failure" in classes else -1
+        wanted = _trigger_class_of(classes, t)
         lead = None if step < 0 or event is None else (event - step) / sample_rate
         fail_rows.append((triggered, triggered and c == wanted, lead))
     n_f, n_s = len(fail_rows), len(success_rows)

@@ -11,8 +11,10 @@ Data views and splits:
   an 80/20 train/test split stratified by the 2-class label, with ``val_fraction`` (default
   0.2) of the train part held out for early stopping, i.e. 64/16/20. The classifier learns
   the trial label; the predictor the per-sample label ``Y`` (cross-entropy over all steps).
-- ``gru``: 3-class segments (:func:`~softgrasp_gym.datasets.segment.segment`, ``aligned``
-  mode, the given ``delta``) and Averta's stratified 56/24/20 split; the loss is the
+- ``gru``: 3-class segments (:func:`~softgrasp_gym.datasets.segment.segment`, ``lead`` mode
+  by default: 2 s segments, each failure's ending exactly ``delta`` before its drop, the
+  paper's cut; ``segment_mode="aligned"`` for the start-aligned rule) and Averta's
+  stratified 56/24/20 split; the loss is the
   cross-entropy of the last step's logits (the sequence decision).
 
 Early stopping: after each epoch the validation loss is computed; the weights of the best
@@ -64,6 +66,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
 DEFAULT_PATIENCE = 5
 MIN_DELTA = 1e-4  # validation-loss decrease that counts as an improvement for early stopping
 DEFAULT_VAL_FRACTION = 0.2
+DEFAULT_SEGMENT_MODE = "lead"  # GRU segments (softgrasp_gym.datasets.segment.segment)
 
 
 def file_sha256(path: str | os.PathLike) -> str:
@@ -111,7 +114,13 @@ def split_fractions(arch: str, val_fraction: float = DEFAULT_VAL_FRACTION) -> tu
 
 
 def data_view(
-    dataset, arch: str, delta: int | None, seed: int, val_fraction: float = DEFAULT_VAL_FRACTION, need_split: bool = True
+    dataset,
+    arch: str,
+    delta: int | None,
+    seed: int,
+    val_fraction: float = DEFAULT_VAL_FRACTION,
+    need_split: bool = True,
+    segment_mode: str = DEFAULT_SEGMENT_MODE,
 ) -> Split:
     """The training view of ``dataset`` for ``arch`` and its seeded stratified split.
 
@@ -131,7 +140,7 @@ def data_view(
         if delta not in DELTAS:
             raise ValueError(f"the GRU needs delta in {DELTAS} seconds, got {delta!r}")
         try:
-            segs = segment(dataset, float(delta))
+            segs = segment(dataset, float(delta), mode=segment_mode)
         except ValueError as exc:
             raise ValueError(f"the dataset has no usable 3-class segments for delta={delta} s: {exc}") from None
         present = sorted(set(segs.label.tolist()))
@@ -209,6 +218,7 @@ def train(
     init: str | os.PathLike | None = None,
     objects: list[str] | None = None,
     weights_dtype: str = "float32",
+    segment_mode: str = DEFAULT_SEGMENT_MODE,
 ) -> dict[str, Any]:
     """Trains ``arch`` on the dataset file ``data`` and writes a checkpoint to ``out``.
 
@@ -223,6 +233,7 @@ def train(
             and delta); its normalisation is kept.
         objects: train on the trials of these objects only.
         weights_dtype: storage dtype of the saved weights (``float16`` halves the file).
+        segment_mode: GRU segmentation rule (``lead`` or ``aligned``; ``paper`` leaks).
 
     Returns:
         The checkpoint config as written.
@@ -271,7 +282,7 @@ def train(
     data = pathlib.Path(data)
     dataset = select_objects(load_dataset(data), objects)
     sha = file_sha256(data)
-    view = data_view(dataset, arch, delta, seed, val_fraction)
+    view = data_view(dataset, arch, delta, seed, val_fraction, segment_mode=segment_mode)
     layout = dataset.attrs["imu_layout"]
     rate = float(dataset.attrs.get("sample_rate", checkpoint.DEFAULT_SAMPLE_RATE))
     n_imu = view.x.shape[2]
@@ -355,7 +366,7 @@ def train(
                 "val_fraction": None if arch == "gru" else val_fraction,
                 "stratified_by": "class3" if arch == "gru" else "class2",
                 "sizes": {k: int(len(v)) for k, v in view.positions.items()},
-                "segment_mode": "aligned" if arch == "gru" else None,
+                "segment_mode": segment_mode if arch == "gru" else None,
             },
             "training": dict(settings, patience=patience, epochs_run=epochs_run, best_epoch=best_epoch),
             "epochs_run": epochs_run,
