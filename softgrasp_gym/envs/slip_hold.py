@@ -21,10 +21,20 @@ DEFAULT_OBJECTS = ("cylinder_rough", "handle_sphere_rough", "handle_cylinder_rou
 #: need no reaction at all, so squeezing always has a price).
 DEFAULT_SCENARIOS = ("none", "none", "mass", "pull", "weak_closure")
 DEFAULT_MASS_RANGE = (0.2, 0.7)  # kg, total mass of the object at the grasp
-#: Scenario ranges of this task: the grip sags to 40-70 % (a full squeeze compensates part
-#: of it), a pull of 20-60 N, and a load of 200-700 g hung on the object (``mass``).
+#: Scenario ranges of this task: the motor sags to 30-50 % (the nominal grip then drops most
+#: objects, a full squeeze, 1.4x, brings the limit back to 42-70 %, which mostly holds), pulls
+#: of 10-35 N and a load of 0.5-1 kg hung on the object (``mass``). Every range is pinned
+#: here, so that SlipHold-v0 never follows a change of ScenarioSpec's defaults.
 DEFAULT_SCENARIO_SPEC = ScenarioSpec(
-    added_mass=(0.5, 1.0), weak_effort=(0.3, 0.5), weak_ramp=(0.5, 1.5), pull_force=(10.0, 35.0)
+    tether_length=(0.02, 0.06),
+    added_mass=(0.5, 1.0),
+    pull_delay=(0.5, 2.0),
+    pull_force=(10.0, 35.0),
+    pull_ramp=0.5,
+    pull_angles=None,
+    weak_effort=(0.3, 0.5),
+    weak_delay=(0.5, 2.0),
+    weak_ramp=(0.5, 1.5),
 )
 
 EPISODE_STEPS = 350  # 5 s at 70 Hz after the hand-over
@@ -88,9 +98,9 @@ class SlipHoldEnv(SoftGraspEnv):
     ``objects=DEFAULT_OBJECTS`` (rough cylinder, rough handle sphere, rough handle cylinder:
     the objects the top grasp holds; smooth ones, pyramids and L-shapes are not lifted by
     it), ``mass_range=(0.2, 0.7)`` kg total, ``scenario=DEFAULT_SCENARIOS`` (``none`` x2,
-    ``mass``, ``pull``, ``weak_closure``), ``scenario_spec=DEFAULT_SCENARIO_SPEC`` (grip
-    sag to 40-70 %, pulls of 20-60 N). Scenarios after the hand-over: ``mass`` hangs a load
-    of ``added_mass`` (200-700 g) on the object 0.3-1.5 s after the hand-over (not at
+    ``mass``, ``pull``, ``weak_closure``), ``scenario_spec=DEFAULT_SCENARIO_SPEC`` (motor
+    sag to 30-50 %, pulls of 10-35 N). Scenarios after the hand-over: ``mass`` hangs a load
+    of ``added_mass`` (0.5-1 kg) on the object 0.3-1.5 s after the hand-over (not at
     reset); ``pull`` and ``weak_closure`` start 0.5-2 s after lift-off; ``tether`` ties the
     object before the grasp (the carry stretches wires shorter than about 6 cm).
     Half the episodes (drawn per episode) have a fragile object.
