@@ -38,7 +38,6 @@ def _n_envs(obs: dict[str, np.ndarray]) -> int:
 class ConstantGrip:
     """Hold the grip at ``grip`` (in [-1, 1]) all episode."""
 
-    name = "constant_grip"
 
     def __init__(self, action_space: spaces.Space, grip: float) -> None:
         check_action_space(action_space, type(self).__name__)
@@ -56,7 +55,6 @@ class ConstantGrip:
 class NoReaction(ConstantGrip):
     """The nominal grip throughout: what the hand does without any sensing."""
 
-    name = "no_reaction"
 
     def __init__(self, action_space: spaces.Space) -> None:
         super().__init__(action_space, 0.0)
@@ -65,7 +63,6 @@ class NoReaction(ConstantGrip):
 class MaxGrip(ConstantGrip):
     """Always squeeze as hard as possible."""
 
-    name = "max_grip"
 
     def __init__(self, action_space: spaces.Space) -> None:
         super().__init__(action_space, 1.0)
@@ -74,7 +71,6 @@ class MaxGrip(ConstantGrip):
 class RandomPolicy:
     """Uniform random actions from a seeded copy of the action space."""
 
-    name = "random"
 
     def __init__(self, action_space: spaces.Box, seed: int) -> None:
         if not isinstance(action_space, spaces.Box):
@@ -102,7 +98,6 @@ class PredictorTrigger:
         mode, k, inference_rate: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
     """
 
-    name = "predictor_trigger"
 
     def __init__(self, action_space: spaces.Space, n_envs: int = 1, predictor: Any = None, *, squeeze: float = 1.0,
                  mode: str = "windowed", k: int = 5, inference_rate: float = 5.0) -> None:

@@ -15,7 +15,7 @@ import dataclasses
 import json
 import pathlib
 import time
-from typing import Any, Callable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -91,13 +91,12 @@ def run_episodes(
     env_id: str,
     env_options: dict[str, Any],
     seeds: list[int],
-    progress: Callable[[int], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Play one episode per seed (deterministic actions); one record per episode."""
     env = loaded.setup.wrap(gym.make(env_id, **env_options))
     records = []
     try:
-        for i, seed in enumerate(seeds):
+        for seed in seeds:
             obs, info = env.reset(seed=seed)
             start, total, steps, done = True, 0.0, 0, False
             while not done:
@@ -119,8 +118,6 @@ def run_episodes(
                 "scenario": info["scenario"],
                 "fragile": bool(info.get("fragile", False)),
             })
-            if progress is not None:
-                progress(i + 1)
     finally:
         env.close()
     return records

@@ -97,9 +97,9 @@ def versions() -> dict[str, str]:
 
 
 def _write_json(path: pathlib.Path, data: dict[str, Any]) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
-    tmp.replace(path)
+    from softgrasp_gym.leaderboard import write_atomic
+
+    write_atomic(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
 
 
 def train(

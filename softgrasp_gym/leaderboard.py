@@ -23,6 +23,7 @@ import os
 import pathlib
 import subprocess
 import tempfile
+import time
 from typing import Any
 
 import numpy as np
@@ -154,7 +155,7 @@ def _require(doc: dict[str, Any], key: str, kind: Any, where: str) -> Any:
     if key not in doc:
         raise ValueError(f"{where}: missing key {key!r}")
     value = doc[key]
-    if not isinstance(value, kind) or isinstance(value, bool) and kind in (int, float, (int, float)):
+    if not isinstance(value, kind) or (isinstance(value, bool) and kind is not bool):
         raise ValueError(f"{where}: {key!r} must be {kind}, got {value!r}")
     return value
 
@@ -241,8 +242,6 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     n = spec.episodes if episodes is None else episodes
     seeds = episode_seeds(spec.root_seed, n)
     loaded = load_policy(policy, spec.env_id, spec.options, spec.root_seed, predictor)
-    import time
-
     start = time.perf_counter()
     records = run_episodes(loaded, spec.env_id, spec.options, seeds)
     seconds = time.perf_counter() - start

@@ -21,7 +21,7 @@ decision the class probabilities read "success" with certainty (no evidence of a
 
 ``predictor`` is a pretrained name (:func:`softgrasp_gym.predictor.load_pretrained`), a
 checkpoint directory (:func:`softgrasp_gym.predictor.load`) or a ``(model, config)`` pair.
-Needs the ``train`` extra (torch).
+Needs the ``train`` extra (torch, Stable-Baselines3).
 """
 
 from __future__ import annotations
