@@ -17,8 +17,8 @@ gen() {  # protocol n seed name
 }
 gen arapi2020 200 1 arapi2020_train
 gen arapi2020 80 2 arapi2020_test
-gen averta2021 540 1 averta2021_train
-gen averta2021 180 2 averta2021_test
+gen averta2021 450 1 averta2021_train
+gen averta2021 150 2 averta2021_test
 gen everyday 130 3 everyday
 
 fresh() { rm -rf "$@"; }

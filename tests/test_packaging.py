@@ -7,6 +7,8 @@ import subprocess
 import sys
 import zipfile
 
+from softgrasp_gym.predictor.pretrained import PRETRAINED
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
@@ -25,6 +27,11 @@ def test_wheel_has_one_top_level_name(tmp_path):
     assert "softgrasp_gym/wrappers/__init__.py" in names
     assert "softgrasp_gym/agents/scripted.py" in names
     assert "softgrasp_gym/agents/hyperparams/ppo.yml" in names
+    assert "softgrasp_gym/predictor/weights/MODEL_CARD.md" in names  # the shipped weights travel too
+    for name in PRETRAINED:
+        for part in ("model.safetensors", "model.safetensors.sha256", "config.json"):
+            assert f"softgrasp_gym/predictor/weights/{name}/{part}" in names
+    assert not [n for n in names if ".tmp-" in n]
     (info,) = dist_info
     top_level = zipfile.ZipFile(wheel).read(f"{info}/top_level.txt").decode().split()
     assert top_level == ["softgrasp_gym"]

@@ -37,7 +37,7 @@ from softgrasp_gym.models.objects import OBJECT_GROUPS
 PROTOCOLS = ("arapi2020", "averta2021", "everyday")
 LAYOUT = {"arapi2020": "arapi16", "averta2021": "averta17", "everyday": "averta17"}
 #: s recorded per trial (approach, close, lift, hold); Averta's sags need the longer hold.
-TRIAL_DURATIONS = {"arapi2020": 7.0, "averta2021": 9.0, "everyday": 9.0}
+TRIAL_DURATIONS = {"arapi2020": 7.0, "averta2021": 11.0, "everyday": 11.0}
 LIFT_SPEED = 0.03  # m/s, the scripted arm's lift in every protocol
 EVERYDAY_GROUP = "everyday"
 

@@ -6,7 +6,7 @@
 | ``tether`` | a wire of length 2-6 cm ties the object's base to the table: the lift starts like a success, then the wire pulls | Arapi 2020 |
 | ``mass`` | the object's total mass becomes its own plus 200-700 g | Averta 2021 |
 | ``pull`` | 0.5-2 s after lift-off a second arm drags the object horizontally at 0.1 m/s through a damped spring, its force capped at 20-80 N: pulling perpendicular to gravity, it gives lateral or central slips depending on the grasp (the arm's wrist yields to pulls above about 70 N) | Averta 2021 |
-| ``weak_closure`` | 0.5-2 s after lift-off the synergy motor's force limit sags, over 1-3 s, to 10-35% of nominal | Averta 2021 (everyday objects) |
+| ``weak_closure`` | 0.5-2 s after lift-off the synergy motor's force limit sags, over 3-6 s, to 10-35% of nominal | Averta 2021 (everyday objects) |
 
 The scenario only sets up the physics. Whether and how a trial fails is decided by the
 simulation and read back by :mod:`softgrasp_gym.physics.labels`, never from the scenario.
@@ -41,7 +41,7 @@ class ScenarioSpec:
     pull_angles: tuple[float, ...] | None = None  # world yaws to draw the pull from; None: any
     weak_effort: tuple[float, float] = (0.10, 0.35)  # fraction of the nominal motor force
     weak_delay: tuple[float, float] = (0.5, 2.0)  # after lift-off, before the force sags
-    weak_ramp: tuple[float, float] = (1.0, 3.0)  # duration of the sag
+    weak_ramp: tuple[float, float] = (3.0, 6.0)  # duration of the sag: slips develop over seconds
 
     def __post_init__(self) -> None:
         _check_interval("tether_length", self.tether_length, 1e-3)

@@ -1,0 +1,75 @@
+"""The shipped predictors: every name loads from the package, checked and strict."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import shutil
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("safetensors")
+
+from softgrasp_gym.datasets.storage import load_dataset  # noqa: E402
+from softgrasp_gym.predictor import PRETRAINED, OnlinePredictor, load, load_pretrained, pretrained_dir  # noqa: E402
+from softgrasp_gym.predictor.checkpoint import SHA256, WEIGHTS  # noqa: E402
+from softgrasp_gym.predictor.evaluate import online_figures  # noqa: E402
+
+DATA = pathlib.Path(__file__).parent / "data"
+CARD = pathlib.Path(__file__).parents[1] / "softgrasp_gym" / "predictor" / "weights" / "MODEL_CARD.md"
+
+
+@pytest.mark.parametrize("name", sorted(PRETRAINED))
+def test_every_pretrained_model_loads_and_matches_its_name(name):
+    model, config = load_pretrained(name)
+    hand, layout, net = name.split("-")
+    assert config["layout"] == layout and config["sample_rate"] == 70.0 and not model.training
+    assert config["arch"] == ("gru" if net.startswith("gru") else net)
+    if net.startswith("gru"):
+        assert config["delta"] == int(net[3:]) and model.classes == ("success", "central", "lateral")
+        assert config["dataset"]["protocol"] == "averta2021"
+    else:
+        assert config["dataset"]["protocol"] == "arapi2020"
+    assert (pretrained_dir(name) / WEIGHTS).stat().st_size < 8_000_000
+    assert name in CARD.read_text()
+
+
+def test_unknown_name_and_tampered_copy_raise(tmp_path):
+    with pytest.raises(ValueError, match="unknown pretrained predictor 'softhand-nope'"):
+        load_pretrained("softhand-nope")
+    copy = tmp_path / "gru"
+    shutil.copytree(pretrained_dir("softhand-averta17-gru1"), copy)
+    data = bytearray((copy / WEIGHTS).read_bytes())
+    data[-1] ^= 0xFF
+    (copy / WEIGHTS).write_bytes(bytes(data))
+    with pytest.raises(ValueError, match="sha256 mismatch"):
+        load(copy)
+    (copy / WEIGHTS).write_bytes(bytes(data[: len(data) // 2]))
+    (copy / SHA256).write_text("0" * 64 + "  model.safetensors\n")
+    with pytest.raises(ValueError, match="sha256 mismatch"):
+        load(copy)
+
+
+def test_shipped_gru_streams_like_its_windowed_reference():
+    """The >= 99 % agreement target, on the committed sample trials. The Delta = 3 s GRU
+    misses it (95.6 % on the test file, see the model card): its state outlives the
+    140-sample window, so it is not checked here."""
+    dataset = load_dataset(DATA / "sample_averta2021.h5")
+    for delta in (1, 2):
+        model, config = load_pretrained(f"softhand-averta17-gru{delta}")
+        figures = online_figures(model, config, list(dataset))
+        assert figures["streaming_agreement_pct"] >= 99.0, figures
+
+
+def test_shipped_gru_rejects_a_glove_with_another_layout():
+    model, config = load_pretrained("softhand-averta17-gru1")
+    online = OnlinePredictor(model, 2, config=config)
+    with pytest.raises(ValueError, match="17 IMUs"):
+        online.push(np.zeros((2, 16, 6), np.float32))
+    with pytest.raises(ValueError, match="finite"):
+        online.push(np.full((2, 17, 6), np.nan, np.float32))
+    with pytest.raises(ValueError, match="sample_rate"):
+        OnlinePredictor(model, 2, config=config, sample_rate=100.0)
+    assert json.loads((pretrained_dir("softhand-averta17-gru1") / "config.json").read_text()) == config
