@@ -45,8 +45,9 @@ for delta in 1 2 3; do
 done
 
 # Unseen objects (paper 1's last row): the handle-trained GRU on the everyday protocol, before
-# and after fine-tuning on two of its objects, always tested on the ten others.
-TUNE=everyday_apple_smooth,everyday_mug_smooth
+# and after fine-tuning on two of its objects, always tested on the ten others (most of
+# them are never held by the scripted grasp, so only a few objects give both classes).
+TUNE=everyday_lshape_rough,everyday_lshape_smooth  # the two held objects with both classes
 softgrasp predictor evaluate --model "$WEIGHTS/softhand-averta17-gru1" --data "$DATA/everyday.h5" \
   --exclude-objects "$TUNE" --out "$EVAL/unseen-gru1-before"
 OMP_NUM_THREADS=1 softgrasp predictor train --arch gru --delta 1 --data "$DATA/everyday.h5" --objects "$TUNE" --seed 0 \

@@ -97,7 +97,8 @@ def test_train_reload_evaluate(tmp_path, arch):
         assert len(fail["anticipation_s"]) <= fail["n"]
         if fail["anticipation_s"]:
             assert fail["mean_anticipation_s"] == pytest.approx(np.mean(fail["anticipation_s"]))
-            assert all(-7.0 <= a <= 7.0 for a in fail["anticipation_s"])
+            duration = load_dataset(AVERTA).attrs["duration"]
+            assert all(-duration <= a <= duration for a in fail["anticipation_s"])
         assert (ev / "anticipation.png").is_file()
         assert "85.8% / 94.2% / 90.6%" in md and "1.96 s" in md and "83.3%" in md
     if arch != "classifier":  # recurrent: whole test trials replayed through the online loop
