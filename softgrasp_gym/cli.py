@@ -8,7 +8,7 @@ import pathlib
 import sys
 
 from softgrasp_gym.datasets import cli as dataset_cli
-from softgrasp_gym.arguments import non_negative_int, positive_int
+from softgrasp_gym.arguments import json_object, non_negative_int, positive_int
 from softgrasp_gym.models.hands import HANDS
 from softgrasp_gym.models.objects import OBJECTS
 
@@ -37,16 +37,6 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _json_object(text: str) -> dict:
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"not valid JSON: {exc}") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError("must be a JSON object of gym.make options")
-    return value
-
-
 def _add_agent_parsers(sub) -> None:
     """``train``, ``evaluate`` and ``leaderboard`` (need the train extra when run)."""
     train = sub.add_parser("train", help="train an SB3 agent (hyper-parameters from agents/hyperparams/<algo>.yml)")
@@ -57,7 +47,7 @@ def _add_agent_parsers(sub) -> None:
     train.add_argument("--out", type=pathlib.Path, required=True, help="run directory (model.zip, run.json, ...)")
     train.add_argument("--predictor-observation", nargs="?", const="default", default=None, metavar="PREDICTOR",
                        help="add the failure predictor's features (a pretrained name or checkpoint directory)")
-    train.add_argument("--env-options", type=_json_object, default={}, help="gym.make options as JSON")
+    train.add_argument("--env-options", type=json_object, default={}, help="gym.make options as JSON")
     train.add_argument("--hyperparams", type=pathlib.Path, default=None, help="YAML file instead of the shipped one")
     train.add_argument("--eval-episodes", type=positive_int, default=5, help="episodes per evaluation callback")
     train.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -67,7 +57,7 @@ def _add_agent_parsers(sub) -> None:
     evaluate.add_argument("--env", required=True)
     evaluate.add_argument("--episodes", type=positive_int, default=20)
     evaluate.add_argument("--seed", type=non_negative_int, default=0, help="root of the episode seeds")
-    evaluate.add_argument("--env-options", type=_json_object, default={})
+    evaluate.add_argument("--env-options", type=json_object, default={})
     evaluate.add_argument("--predictor", default=None, help="predictor of predictor_trigger (name or directory)")
     evaluate.add_argument("--out", type=pathlib.Path, default=None, help="also write the results as JSON")
     board = sub.add_parser("leaderboard", help="run a leaderboard entry or render the tables")

@@ -7,21 +7,10 @@ The top-level parser hands the words after ``predictor`` to :func:`main` unparse
 from __future__ import annotations
 
 import argparse
-import json
 import pathlib
 
-from softgrasp_gym.arguments import non_negative_int, positive_float, positive_int
+from softgrasp_gym.arguments import json_object, non_negative_int, positive_float, positive_int
 from softgrasp_gym.datasets.cli import _subparser
-
-
-def _hparams(text: str) -> dict:
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"not valid JSON: {exc}") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError("must be a JSON object of network constructor arguments")
-    return value
 
 
 def _names(text: str) -> list[str]:
@@ -51,7 +40,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     tr.add_argument("--no-early-stopping", action="store_true", help="run all epochs (keeps the best weights)")
     tr.add_argument("--lr", type=positive_float, default=None, help="override the paper's learning rate")
     tr.add_argument("--batch-size", type=positive_int, default=None, help="override the paper's batch size")
-    tr.add_argument("--hparams", type=_hparams, default=None,
+    tr.add_argument("--hparams", type=json_object, default=None,
                     help='JSON overrides of the network constructor, e.g. \'{"hidden": 8}\' (tiny test models)')
     tr.add_argument("--segment-mode", choices=MODES, default=DEFAULT_SEGMENT_MODE,
                     help=f"GRU segments (default {DEFAULT_SEGMENT_MODE}; 'paper' leaks the label, see datasets/segment.py)")
