@@ -3,7 +3,7 @@
 # generates the datasets, trains every network with the papers' settings, evaluates each on
 # a test file generated from a root seed never used in training, and writes the figures
 # quoted in softgrasp_gym/predictor/weights/MODEL_CARD.md into docs/predictors/.
-# About 90 minutes on a 2-core CPU. DATA (default ./data) holds the generated .h5 files.
+# About 2 hours on a shared 2-core CPU (most of it dataset generation and the CNN+LSTM). DATA (default ./data) holds the generated .h5 files.
 set -euo pipefail
 DATA=${DATA:-data}
 WEIGHTS=softgrasp_gym/predictor/weights

@@ -14,12 +14,12 @@ Data views and splits:
 - ``gru``: 3-class segments (:func:`~softgrasp_gym.datasets.segment.segment`, ``lead`` mode
   by default: 2 s segments, each failure's ending exactly ``delta`` before its drop, the
   paper's cut; ``segment_mode="aligned"`` for the start-aligned rule) and Averta's
-  stratified 56/24/20 split; the loss is the
-  cross-entropy of the last step's logits (the sequence decision).
+  stratified 56/24/20 split; the loss is the cross-entropy of the last step's logits (the
+  sequence decision).
 
 Early stopping: after each epoch the validation loss is computed; the weights of the best
 epoch are kept and training stops after ``patience`` epochs without an improvement of more
-than :data:`MIN_DELTA` (a loss that creeps towards zero does not hold training open). The input
+than :data:`MIN_DELTA` (a loss creeping towards zero does not hold training open). The input
 normalisation is fit on the training split only. Everything is seeded from ``seed``
 (``torch.manual_seed`` and a numpy ``Generator`` for the batch order), so one machine gives
 identical weights for identical arguments.
