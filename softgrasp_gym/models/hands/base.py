@@ -115,6 +115,28 @@ def require_radians(model_spec: mujoco.MjSpec) -> None:
         raise ValueError("hand specs are in radians: set spec.compiler.degree = False first")
 
 
+def add_palm(wrist: mujoco.MjsBody, spec, **geom_options) -> mujoco.MjsBody:
+    """The palm body every hand shares: a box of ``spec.palm_half_size`` ahead of the wrist,
+    its ``palm_center`` site (the grasp point, ``spec.grasp_centre_x`` along the palm, on
+    its inner face) and the ``imu_palm_back`` site. ``geom_options`` are extra box attributes
+    (e.g. collision bits)."""
+    palm = wrist.add_body(name="palm")
+    palm.add_geom(
+        name="palm_geom",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[spec.palm_half_size[0], 0.0, 0.0],
+        size=list(spec.palm_half_size),
+        mass=spec.palm_mass,
+        friction=list(spec.pad_friction),
+        rgba=[0.25, 0.25, 0.28, 1.0],
+        **geom_options,
+    )
+    hz = spec.palm_half_size[2]
+    palm.add_site(name="palm_center", pos=[spec.grasp_centre_x, 0.0, -hz])
+    palm.add_site(name="imu_palm_back", pos=[0.05, 0.0, hz], size=[0.006, 0, 0])
+    return palm
+
+
 class Hand(Protocol):
     """What a hand module exposes to the registry."""
 

@@ -17,7 +17,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from softgrasp_gym.models.hands.base import HandBlueprint, require_radians
+from softgrasp_gym.models.hands.base import HandBlueprint, add_palm, require_radians
 
 LONG_FINGERS = ("index", "middle", "ring", "little")
 PHALANGES = ("proximal", "middle", "distal")
@@ -110,19 +110,8 @@ class SoftHand:
     def build(self, wrist: mujoco.MjsBody, model_spec: mujoco.MjSpec) -> HandBlueprint:
         require_radians(model_spec)
         s = self.spec
-        palm = wrist.add_body(name="palm")
-        palm.add_geom(
-            name="palm_geom",
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            pos=[s.palm_half_size[0], 0.0, 0.0],
-            size=list(s.palm_half_size),
-            mass=s.palm_mass,
-            friction=list(s.pad_friction),
-            rgba=[0.25, 0.25, 0.28, 1.0],
-        )
+        palm = add_palm(wrist, s)
         hz = s.palm_half_size[2]
-        palm.add_site(name="palm_center", pos=[s.grasp_centre_x, 0.0, -hz])
-        palm.add_site(name="imu_palm_back", pos=[0.05, 0.0, hz], size=[0.006, 0, 0])
         palm.add_site(name="imu_dorsum", pos=[0.015, 0.0, hz], size=[0.006, 0, 0])
         palm.add_site(name="imu_thenar", pos=[0.020, 0.030, hz], size=[0.006, 0, 0])
 
