@@ -83,6 +83,11 @@ class SoftGraspEnv(gym.Env):
         self._viewer = None
         self._last_obs: dict[str, np.ndarray] | None = None
 
+    @property
+    def dt(self) -> float:
+        """Control period (s): one env step, one IMU sample, 1/70 s (Gymnasium MujocoEnv's name)."""
+        return self.control_dt
+
     # -- spaces -------------------------------------------------------------------------
     def _make_action_space(self) -> spaces.Box:
         """Wrist linear (3) and angular (3) velocity as fractions of the maximum, closure."""

@@ -1,0 +1,73 @@
+"""Print a sha256 digest of seeded rollouts of every task, to check that a refactor keeps
+trajectories bit-identical (run before and after, on one machine, and compare the lines).
+
+    python scripts/trajectory_digest.py [--steps 120] [--mount floating]
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+
+import gymnasium as gym
+import numpy as np
+
+import softgrasp_gym  # noqa: F401  (registers the tasks)
+
+CASES = (
+    ("softgrasp/GraspLift-v0", {"hand": "softhand", "objects": "all", "scenario": ["none", "tether", "mass", "pull", "weak_closure"]}),
+    ("softgrasp/GraspLift-v0", {"hand": "softhand", "grasp": "lateral", "imu_layout": "averta17", "objects": "handles"}),
+    ("softgrasp/GraspLift-v0", {"hand": "rbo", "objects": "eigen", "scenario": ["tether", "pull"]}),
+    ("softgrasp/SlipHold-v0", {}),
+    ("softgrasp/SlipHold-v0", {"scenario": "mass"}),
+    ("softgrasp/SlipHold-v0", {"hand": "rbo", "imu_layout": "arapi16", "objects": "cylinder_rough"}),
+)
+
+
+def digest(env_id: str, options: dict, seed: int, steps: int, extra: dict) -> str:
+    env = gym.make(env_id, **options, **extra)
+    env.action_space.seed(seed)
+    h = hashlib.sha256()
+    obs, info = env.reset(seed=seed)
+    for _ in range(steps):
+        for key in sorted(obs):
+            h.update(np.ascontiguousarray(obs[key]).tobytes())
+        h.update(np.asarray(info["imu_clean"]).tobytes())
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        h.update(np.float64(reward).tobytes())
+        if terminated or truncated:
+            obs, info = env.reset()
+    env.close()
+    return h.hexdigest()[:16]
+
+
+def trial_digest(protocol: str, index: int) -> str:
+    """Digest of one scripted dataset trial (the datasets' code path), 4 s of it."""
+    from softgrasp_gym.datasets.protocols import trial_spec
+    from softgrasp_gym.datasets.trial import run_trial
+
+    record = run_trial(trial_spec(protocol, index, 0, "softhand"), duration=4.0)
+    h = hashlib.sha256()
+    for array in (record.imu, record.closure, record.wrist_pose, record.object_pose, record.y):
+        h.update(np.ascontiguousarray(array).tobytes())
+    return h.hexdigest()[:16]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--steps", type=int, default=120)
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--mount", default=None)
+    args = parser.parse_args()
+    extra = {} if args.mount is None else {"mount": args.mount}
+    for env_id, options in CASES:
+        for seed in range(args.seeds):
+            print(env_id, options, seed, digest(env_id, options, seed, args.steps, extra), flush=True)
+    if args.mount is None:
+        for protocol in ("arapi2020", "averta2021"):
+            for index in range(3):
+                print("trial", protocol, index, trial_digest(protocol, index), flush=True)
+
+
+if __name__ == "__main__":
+    main()
