@@ -1,4 +1,8 @@
-"""``softgrasp dataset ...``: generate, info, plot, baseline (hooked into ``softgrasp_gym.cli``)."""
+"""``softgrasp dataset ...``: generate, info, plot, baseline, export (hooked into ``softgrasp_gym.cli``).
+
+Every argument is checked before any work, outputs included (:func:`softgrasp_gym.io.check_writable`):
+a bad one is an argparse error (exit status 2) naming it, and nothing is written.
+"""
 
 from __future__ import annotations
 
@@ -6,26 +10,39 @@ import argparse
 import pathlib
 
 from softgrasp_gym.arguments import (
+    finite_float,
+    float_in,
     fraction,
     non_negative_float,
     non_negative_int,
-    positive_float,
     positive_int,
+    seed,
 )
+from softgrasp_gym.io import check_writable, figure_suffixes
+
+#: trial indices have 5 digits in the files (``trials/00042``)
+MAX_TRIALS = 100_000
+
+
+def _trial_count(text: str) -> int:
+    value = positive_int(text)
+    if value > MAX_TRIALS:
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_TRIALS} (5-digit trial indices), got {value}")
+    return value
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add the ``dataset`` command to the top-level sub-parsers ``sub``."""
-    from softgrasp_gym.datasets.protocols import PROTOCOLS
+    from softgrasp_gym.datasets.protocols import DURATION_RANGE, PROTOCOLS
     from softgrasp_gym.models.hands import HANDS
 
-    dataset = sub.add_parser("dataset", help="labelled IMU datasets: generate, info, plot, baseline")
+    dataset = sub.add_parser("dataset", help="labelled IMU datasets: generate, info, plot, baseline, export")
     dsub = dataset.add_subparsers(dest="dataset_command", required=True)
 
     gen = dsub.add_parser("generate", help="simulate a protocol's trials into an HDF5 file")
     gen.add_argument("--protocol", required=True, choices=PROTOCOLS)
-    gen.add_argument("--n", required=True, type=positive_int, help="number of trials (indices 0..N-1)")
-    gen.add_argument("--seed", required=True, type=non_negative_int, help="root seed of the trial specs")
+    gen.add_argument("--n", required=True, type=_trial_count, help=f"number of trials (indices 0..N-1, N <= {MAX_TRIALS})")
+    gen.add_argument("--seed", required=True, type=seed, help="root seed of the trial specs, in [0, 2**32)")
     gen.add_argument("--hand", default="softhand", choices=sorted(HANDS))
     gen.add_argument("--out", required=True, type=pathlib.Path, help="output .h5 file")
     gen.add_argument("--workers", type=positive_int, default=1, help="parallel processes (default 1)")
@@ -33,8 +50,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     mode.add_argument("--resume", action="store_true", help="continue a killed run from its part files")
     mode.add_argument("--overwrite", action="store_true", help="replace an existing output")
     gen.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    gen.add_argument("--duration", type=positive_float, default=None,
-                     help="seconds per trial (default: the protocol's, 7 s arapi2020, 9 s otherwise; shorter for quick tests)")  # fmt: skip
+    gen.add_argument("--duration", type=float_in(*DURATION_RANGE, "s"), default=None,
+                     help="seconds per trial, 1/70 to 600 (default: the protocol's, 7 s arapi2020, 11 s otherwise; "
+                          "shorter for quick tests)")  # fmt: skip
 
     info = dsub.add_parser("info", help="validate a dataset file and print its summary")
     info.add_argument("--data", required=True, type=pathlib.Path)
@@ -46,10 +64,18 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
     base = dsub.add_parser("baseline", help="non-neural baselines: slip vs stable, and the leakage check")
     base.add_argument("--data", required=True, type=pathlib.Path)
-    base.add_argument("--seed", type=non_negative_int, default=0, help="split seed")
+    base.add_argument("--seed", type=seed, default=0, help="split seed")
     base.add_argument("--test-fraction", type=fraction, default=0.3, help="held-out fraction of trials")
     base.add_argument("--delta", type=non_negative_float, default=1.0, help="paper-2 cut before the drop (s)")
-    base.add_argument("--offset", type=float, default=0.0, help="aligned segments: start relative to the lift (s)")
+    base.add_argument("--offset", type=finite_float, default=0.0, help="aligned segments: start relative to the lift (s)")
+
+    export = dsub.add_parser("export", help="write a dataset file as a Minari dataset (needs the datasets extra)")
+    export.add_argument("--data", required=True, type=pathlib.Path)
+    export.add_argument("--format", default="minari", choices=("minari",))
+    export.add_argument("--out", required=True, metavar="DATASET_ID",
+                        help="Minari dataset id, [namespace/]name-vN (e.g. softgrasp/averta2021-v0)")
+    export.add_argument("--root", type=pathlib.Path, default=None,
+                        help="Minari datasets folder (default: $MINARI_DATASETS_PATH or ~/.minari/datasets)")
     return dataset
 
 
@@ -58,12 +84,16 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     sub = _subparser(parser, "dataset", args.dataset_command)
     if args.dataset_command == "generate":
         return _generate(args, sub)
+    if args.dataset_command == "export":
+        return _export(args, sub)
 
     from softgrasp_gym.datasets.storage import load_dataset
 
     try:
+        if args.dataset_command == "plot":
+            check_writable(args.out, suffixes=figure_suffixes())
         data = load_dataset(args.data)
-    except ValueError as error:
+    except ValueError as error:  # softgrasp_gym.io.OutputError is one
         sub.error(str(error))
     if args.dataset_command == "info":
         return _info(args, data)
@@ -96,6 +126,17 @@ def _generate(args, sub) -> int:
         f"{report.ran} simulated ({report.retried} after a retry), {report.reused_parts} parts reused, "
         f"{report.regenerated_parts} corrupt parts regenerated; {report.wall_s:.1f} s"
     )
+    return 0
+
+
+def _export(args, sub) -> int:
+    from softgrasp_gym.datasets.export import export_minari
+
+    try:
+        out = export_minari(args.data, args.out, args.root)
+    except ValueError as error:
+        sub.error(str(error))
+    print(f"wrote Minari dataset {args.out} to {out}")
     return 0
 
 

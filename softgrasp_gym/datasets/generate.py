@@ -3,7 +3,7 @@
 Each trial ``i`` is :func:`~softgrasp_gym.datasets.protocols.trial_spec` ``(protocol, i,
 root_seed, hand)``; the data of a trial depend only on its spec, so the same root seed gives
 the same file whatever the number of workers. A trial whose simulation raises
-:class:`~softgrasp_gym.envs.core.PhysicsError` is retried with the env seeds
+:class:`~softgrasp_gym.sim.PhysicsError` is retried with the env seeds
 :func:`attempt_seed` ``(spec.env_seed, k)``, ``k = 1, 2`` (3 attempts in all, recorded in the
 trial's ``attempts`` attribute); when every attempt fails the trial is listed in the file's
 ``skipped_trials`` attribute.
@@ -31,8 +31,17 @@ import h5py
 import numpy as np
 from tqdm import tqdm
 
-from softgrasp_gym.datasets.protocols import LAYOUT, PROTOCOLS, check_protocol, trial_duration, trial_spec
+from softgrasp_gym.arguments import SEED_LIMIT
+from softgrasp_gym.datasets.protocols import (
+    LAYOUT,
+    PROTOCOLS,
+    check_duration,
+    check_protocol,
+    trial_duration,
+    trial_spec,
+)
 from softgrasp_gym.datasets import storage
+from softgrasp_gym.io import atomic_path, check_writable, fsync_dir
 from softgrasp_gym.models.hands import HANDS
 
 MAX_ATTEMPTS = 3
@@ -76,12 +85,16 @@ def check_settings(protocol: str, n: int, root_seed: int, hand: str, workers: in
         raise GenerationError(str(error)) from None
     if hand not in HANDS:
         raise GenerationError(f"unknown hand {hand!r}; expected one of {sorted(HANDS)}")
-    if not isinstance(n, (int, np.integer)) or n <= 0:
+    if not _is_int(n) or n <= 0:
         raise GenerationError(f"the number of trials must be a positive integer, got {n!r}")
-    if not isinstance(root_seed, (int, np.integer)) or root_seed < 0:
-        raise GenerationError(f"the root seed must be a non-negative integer, got {root_seed!r}")
-    if not isinstance(workers, (int, np.integer)) or workers < 1:
+    if not _is_int(root_seed) or not 0 <= root_seed < SEED_LIMIT:
+        raise GenerationError(f"the root seed must be an integer in [0, 2**32), got {root_seed!r}")
+    if not _is_int(workers) or workers < 1:
         raise GenerationError(f"workers must be >= 1, got {workers!r}")
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
 
 
 def check_buildable(protocol: str, hand: str, root_seed: int = 0) -> None:
@@ -119,7 +132,7 @@ def run_index(protocol: str, index: int, root_seed: int, hand: str, parts_dir: s
               max_attempts: int = MAX_ATTEMPTS) -> tuple[int, str, int]:  # fmt: skip
     """Simulate trial ``index`` (with retries) and write its part; returns (index, status, attempts)."""
     from softgrasp_gym.datasets.trial import run_trial
-    from softgrasp_gym.envs.core import PhysicsError
+    from softgrasp_gym.sim import PhysicsError
 
     parts = pathlib.Path(parts_dir)
     header = _header(protocol, hand, root_seed, duration)
@@ -178,14 +191,12 @@ def generate(
     check_settings(protocol, n, root_seed, hand, workers)
     if resume and overwrite:
         raise GenerationError("resume and overwrite are mutually exclusive")
-    if duration is None:
-        duration = trial_duration(protocol)
-    if not duration > 0:
-        raise GenerationError(f"duration must be positive, got {duration}")
-    out = pathlib.Path(out)
+    try:
+        duration = trial_duration(protocol) if duration is None else check_duration(duration)
+        out = check_writable(out)
+    except ValueError as error:  # softgrasp_gym.io.OutputError is one
+        raise GenerationError(str(error)) from None
     parts = parts_dir_for(out)
-    if out.is_dir():
-        raise GenerationError(f"output {out} is a directory")
     if not (resume or overwrite) and (out.exists() or parts.exists()):
         what = out if out.exists() else parts
         raise GenerationError(f"{what} already exists; pass --resume to continue it or --overwrite to replace it")
@@ -212,7 +223,7 @@ def generate(
     statuses = _run(protocol, todo, root_seed, hand, parts, duration, workers, progress)
     skipped, stored = _consolidate(out, parts, header, n)
     shutil.rmtree(parts)
-    storage.fsync_dir(out.parent)
+    fsync_dir(out.parent)
     retried = sum(1 for status, attempts in statuses.values() if status == "ok" and attempts > 1)
     return GenerationReport(out, n, stored, skipped, reused, regenerated, len(todo), retried,
                             time.perf_counter() - t0)  # fmt: skip
@@ -276,39 +287,32 @@ def _consolidate(out: pathlib.Path, parts: pathlib.Path, header: dict, n: int) -
 
     import softgrasp_gym
 
-    tmp = storage.temp_name(out)
     skipped: list[dict] = []
     stored = 0
     imu_layout = None
-    try:
-        with h5py.File(tmp, "w", libver=storage.LIBVER) as f:
-            trials = f.create_group("trials")
-            for i in range(n):
-                path = storage.part_path(parts, i)
-                with h5py.File(path, "r") as part:
-                    if part.attrs.get("skipped"):
-                        skipped.append(json.loads(storage._plain(part.attrs["skip"])))
-                        continue
-                    imu_layout = storage._plain(part["trial"].attrs["imu_layout"])
-                    part.copy(part["trial"], trials, name=f"{i:05d}")
-                    stored += 1
-            root = {
-                **header,
-                "imu_layout": imu_layout if imu_layout is not None else LAYOUT[header["protocol"]],
-                "n_trials": np.int64(n),
-                "sample_rate": storage.SAMPLE_RATE,
-                "package_version": softgrasp_gym.__version__,
-                "mujoco_version": mujoco.__version__,
-                "channels": storage.CHANNELS,
-                "skipped_trials": json.dumps(skipped),
-            }
-            for key, value in root.items():
-                f.attrs[key] = value
-        storage.fsync_file(tmp)
-        os.replace(tmp, out)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_path(out) as tmp, h5py.File(tmp, "w", libver=storage.LIBVER) as f:
+        trials = f.create_group("trials")
+        for i in range(n):
+            path = storage.part_path(parts, i)
+            with h5py.File(path, "r") as part:
+                if part.attrs.get("skipped"):
+                    skipped.append(json.loads(storage._plain(part.attrs["skip"])))
+                    continue
+                imu_layout = storage._plain(part["trial"].attrs["imu_layout"])
+                part.copy(part["trial"], trials, name=f"{i:05d}")
+                stored += 1
+        root = {
+            **header,
+            "imu_layout": imu_layout if imu_layout is not None else LAYOUT[header["protocol"]],
+            "n_trials": np.int64(n),
+            "sample_rate": storage.SAMPLE_RATE,
+            "package_version": softgrasp_gym.__version__,
+            "mujoco_version": mujoco.__version__,
+            "channels": storage.CHANNELS,
+            "skipped_trials": json.dumps(skipped),
+        }
+        for key, value in root.items():
+            f.attrs[key] = value
     return skipped, stored
 
 

@@ -8,6 +8,7 @@ import pathlib
 import numpy as np
 
 from softgrasp_gym.datasets.storage import Dataset
+from softgrasp_gym.io import atomic_path
 from softgrasp_gym.physics.labels import PHASES
 
 
@@ -67,8 +68,8 @@ def plot_trial(dataset: Dataset, index: int, out: str | os.PathLike) -> pathlib.
         fontsize=10,
     )
     out = pathlib.Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=100)
     return out
 
 

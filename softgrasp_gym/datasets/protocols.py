@@ -31,13 +31,15 @@ import dataclasses
 
 import numpy as np
 
-from softgrasp_gym.agents.scripted import grasp_for
+from softgrasp_gym.controllers.scripted import grasp_for
 from softgrasp_gym.models.objects import OBJECT_GROUPS
 
 PROTOCOLS = ("arapi2020", "averta2021", "everyday")
 LAYOUT = {"arapi2020": "arapi16", "averta2021": "averta17", "everyday": "averta17"}
 #: s recorded per trial (approach, close, lift, hold); Averta's sags need the longer hold.
 TRIAL_DURATIONS = {"arapi2020": 7.0, "averta2021": 11.0, "everyday": 11.0}
+#: s, the bounds of a requested trial duration: one 70 Hz sample to 10 minutes
+DURATION_RANGE = (1 / 70, 600.0)
 LIFT_SPEED = 0.03  # m/s, the scripted arm's lift in every protocol
 EVERYDAY_GROUP = "everyday"
 
@@ -67,6 +69,16 @@ class TrialSpec:
 def trial_duration(protocol: str) -> float:
     """Seconds recorded per trial of ``protocol``."""
     return TRIAL_DURATIONS[check_protocol(protocol)]
+
+
+def check_duration(duration: float) -> float:
+    """``duration`` (s) as a float if it lies in :data:`DURATION_RANGE`, else a ``ValueError``."""
+    low, high = DURATION_RANGE
+    number = isinstance(duration, (int, float, np.integer, np.floating)) and not isinstance(duration, bool)
+    if not (number and low <= duration <= high):
+        raise ValueError(f"duration must be a number of seconds in [{low:.4g}, {high:g}] "
+                         f"(one 70 Hz sample to 10 minutes), got {duration!r}")
+    return float(duration)
 
 
 def check_protocol(name: str) -> str:

@@ -55,6 +55,8 @@ from typing import Any
 import h5py
 import numpy as np
 
+from softgrasp_gym.io import atomic_path
+
 SCHEMA_VERSION = 2
 #: HDF5 format bounds: 1.10 features (compact chunk indexes: ~20 kB less per trial)
 LIBVER = ("v110", "latest")
@@ -274,37 +276,15 @@ def write_trial_group(group: h5py.Group, record, meta: dict[str, Any], compressi
         elif data.size > 64:
             kwargs = {"compression": "gzip", "compression_opts": compression, "shuffle": True, "chunks": data.shape}
         group.create_dataset(name, data=data, **kwargs)
-    for key, kind in TRIAL_ATTRS.items():
-        group.attrs[key] = _encode(kind, meta[key])
+    group.attrs.update(encode_meta(meta))
 
 
-# --------------------------------------------------------------------------- atomic files
+def encode_meta(meta: dict[str, Any]) -> dict[str, Any]:
+    """Trial metadata (decoded form) as stored attributes: ``TRIAL_ATTRS`` keys, HDF5 types."""
+    return {key: _encode(kind, meta[key]) for key, kind in TRIAL_ATTRS.items()}
 
 
-def fsync_dir(path: pathlib.Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def fsync_file(path: pathlib.Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def temp_name(path: pathlib.Path) -> pathlib.Path:
-    """A hidden temporary sibling of ``path`` unique to this process."""
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+# --------------------------------------------------------------------------- part files
 
 
 def part_path(parts_dir: pathlib.Path, index: int) -> pathlib.Path:
@@ -321,8 +301,7 @@ def write_part(
 ) -> pathlib.Path:
     """Atomically write the part file of trial ``index`` (a record, or a skip entry)."""
     final = part_path(parts_dir, index)
-    tmp = temp_name(final)
-    with h5py.File(tmp, "w", libver=LIBVER) as f:
+    with atomic_path(final) as tmp, h5py.File(tmp, "w", libver=LIBVER) as f:
         for key in HEADER_ATTRS:
             f.attrs[key] = header[key]
         f.attrs["index"] = np.int64(index)
@@ -332,9 +311,6 @@ def write_part(
         else:
             f.attrs["skipped"] = np.uint8(0)
             write_trial_group(f.create_group("trial"), record, meta)
-    fsync_file(tmp)
-    os.replace(tmp, final)
-    fsync_dir(parts_dir)
     return final
 
 

@@ -7,9 +7,9 @@ import dataclasses
 import gymnasium as gym
 import numpy as np
 
-from softgrasp_gym.agents.scripted import ScriptedGrasp, ScriptedGraspConfig
+from softgrasp_gym.controllers.scripted import ScriptedGrasp, ScriptedGraspConfig
 from softgrasp_gym.datasets.protocols import TrialSpec, trial_duration
-from softgrasp_gym.envs.core import PhysicsError
+from softgrasp_gym.sim import PhysicsError
 from softgrasp_gym.physics.labels import CLASSES_3, PHASES, TrialLabels, per_sample_labels
 from softgrasp_gym.physics.scenarios import ScenarioSpec
 
@@ -60,6 +60,12 @@ def make_trial_env(spec: TrialSpec) -> gym.Env:
     return env.unwrapped
 
 
+def scripted_controller(grasp: str, lift_speed: float, control_dt: float) -> ScriptedGrasp:
+    """The controller of a trial. It is feed-forward: its ``k``-th command depends only on
+    these arguments and ``k``, so a stored trial's commands can be replayed exactly."""
+    return ScriptedGrasp(grasp, control_dt, ScriptedGraspConfig(lift_speed=lift_speed))
+
+
 def run_trial(spec: TrialSpec, duration: float | None = None) -> TrialRecord:
     """Run the scripted grasp for ``duration`` seconds (default: the protocol's) and record it.
 
@@ -69,7 +75,7 @@ def run_trial(spec: TrialSpec, duration: float | None = None) -> TrialRecord:
     env = make_trial_env(spec)
     obs, info = env.reset(seed=spec.env_seed)
     sim = env.sim
-    policy = ScriptedGrasp(spec.grasp, env.control_dt, ScriptedGraspConfig(lift_speed=spec.lift_speed))
+    policy = scripted_controller(spec.grasp, spec.lift_speed, env.control_dt)
     duration = trial_duration(spec.protocol) if duration is None else duration
     n = int(round(duration / env.control_dt))
     imu = np.empty((n, sim.glove.n_imu, 6), dtype=np.float32)
