@@ -13,8 +13,10 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("safetensors")
 
 from softgrasp_gym.datasets.storage import load_dataset  # noqa: E402
-from softgrasp_gym.predictor import PRETRAINED, OnlinePredictor, load, load_pretrained, pretrained_dir  # noqa: E402
-from softgrasp_gym.predictor.checkpoint import SHA256, WEIGHTS  # noqa: E402
+from safetensors.torch import load_file, save_file  # noqa: E402
+
+from softgrasp_gym.predictor import PRETRAINED, OnlinePredictor, load, load_pretrained, pretrained, pretrained_dir, save  # noqa: E402
+from softgrasp_gym.predictor.checkpoint import SHA256, WEIGHTS, _sha256  # noqa: E402
 from softgrasp_gym.predictor.evaluate import online_figures  # noqa: E402
 
 DATA = pathlib.Path(__file__).parent / "data"
@@ -50,6 +52,63 @@ def test_unknown_name_and_tampered_copy_raise(tmp_path):
     (copy / SHA256).write_text("0" * 64 + "  model.safetensors\n")
     with pytest.raises(ValueError, match="sha256 mismatch"):
         load(copy)
+
+
+def test_shipped_hashes_are_recorded_in_the_code():
+    assert set(pretrained.PRETRAINED_SHA256) == set(PRETRAINED)
+    for name, digest in pretrained.PRETRAINED_SHA256.items():
+        assert _sha256((pretrained_dir(name) / WEIGHTS).read_bytes()) == digest, name
+
+
+def _rewrite(directory: pathlib.Path, edit) -> None:
+    """Edit the weights of a checkpoint copy and regenerate its .sha256, as an attacker would."""
+    tensors = load_file(directory / WEIGHTS)
+    edit(tensors)
+    save_file(tensors, directory / WEIGHTS, metadata={"format": "pt"})
+    (directory / SHA256).write_text(f"{_sha256((directory / WEIGHTS).read_bytes())}  {WEIGHTS}\n")
+
+
+def test_altered_weights_with_a_regenerated_sha256_are_refused_under_a_shipped_name(tmp_path, monkeypatch):
+    name = "softhand-averta17-gru1"
+    copy = tmp_path / name
+    shutil.copytree(pretrained_dir(name), copy)
+    load(copy)  # an exact copy loads under the shipped name
+
+    def scale(tensors):
+        tensors["head.weight"] = tensors["head.weight"] * 2
+
+    _rewrite(copy, scale)
+    with pytest.raises(ValueError, match=f"the shipped predictor '{name}' has {pretrained.PRETRAINED_SHA256[name]}"):
+        load(copy)  # a directory named like the shipped predictor (e.g. --predictor-observation DIR)
+    monkeypatch.setattr(pretrained, "pretrained_dir", lambda _: copy)  # a tampered installed package
+    with pytest.raises(ValueError, match="expected " + pretrained.PRETRAINED_SHA256[name]):
+        load_pretrained(name)
+    monkeypatch.undo()
+    renamed = tmp_path / "my-gru"
+    copy.rename(renamed)
+    model, _ = load(renamed)  # under its own name, a consistent checkpoint is the user's model
+    assert torch.equal(model.head.weight, 2 * load_pretrained(name)[0].head.weight)
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf")])
+def test_non_finite_weights_are_refused(tmp_path, value):
+    copy = tmp_path / "my-gru"
+    shutil.copytree(pretrained_dir("softhand-averta17-gru1"), copy)
+
+    def poison(tensors):
+        key = sorted(k for k in tensors if not k.startswith("norm"))[0]
+        tensors[key] = tensors[key].clone()
+        tensors[key].view(-1)[0] = value
+
+    _rewrite(copy, poison)
+    with pytest.raises(ValueError, match=r"non-finite \(NaN or infinite\) values in \['"):
+        load(copy)
+    model, config = load_pretrained("softhand-averta17-gru1")
+    with torch.no_grad():
+        next(model.parameters()).view(-1)[0] = value
+    with pytest.raises(ValueError, match="non-finite"):
+        save(model, config, tmp_path / "diverged")
+    assert not (tmp_path / "diverged").exists()
 
 
 def test_shipped_gru_streams_like_its_windowed_reference():

@@ -5,7 +5,9 @@ A checkpoint is a directory of three files:
 - ``model.safetensors``: the state dict: weights in ``weights_dtype`` (``float32``, or
   ``float16`` to halve a shipped file; loaded back as float32) and the normalisation
   buffers in float32.
-- ``model.safetensors.sha256``: ``sha256sum`` format, ``"<64 hex>  model.safetensors"``.
+- ``model.safetensors.sha256``: ``sha256sum`` format, ``"<64 hex>  model.safetensors"``
+  (integrity against truncation; the shipped predictors' hashes are also recorded in
+  :data:`~softgrasp_gym.predictor.pretrained.PRETRAINED_SHA256`).
 - ``config.json``: everything needed to rebuild the network in code, and provenance:
 
   ``format`` (:data:`FORMAT_VERSION`), ``arch`` (a key of
@@ -17,10 +19,11 @@ A checkpoint is a directory of three files:
   ``window`` = the training sequence length in samples used by the online FIFO, ...);
   ``weights_dtype`` when not float32.
 
-:func:`load` verifies the sha256 before parsing anything, rebuilds the network from
-``arch`` + ``hparams`` and loads the tensors with strict key, shape and dtype matching.
-Nothing is ever unpickled (no ``torch.load``). Every problem raises ``ValueError`` naming
-what was expected.
+:func:`load` verifies the sha256 before parsing anything (against the recorded hash too
+when the directory carries a shipped predictor's name), rebuilds the network from
+``arch`` + ``hparams`` and loads the tensors with strict key, shape and dtype matching;
+NaN or infinite weights are refused, by :func:`save` as well. Nothing is ever unpickled
+(no ``torch.load``). Every problem raises ``ValueError`` naming what was expected.
 """
 
 from __future__ import annotations
@@ -127,6 +130,13 @@ def model_config(model: IMUNet, config: dict[str, Any] | None = None) -> dict[st
     return config
 
 
+def check_finite(tensors: dict[str, torch.Tensor], where: str) -> None:
+    """Refuse tensors holding NaN or infinite values (a diverged or tampered model)."""
+    bad = sorted(k for k, v in tensors.items() if v.is_floating_point() and not bool(torch.isfinite(v).all()))
+    if bad:
+        raise ValueError(f"{where} holds non-finite (NaN or infinite) values in {bad}; refusing it")
+
+
 def _write(path: pathlib.Path, data: bytes) -> None:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_bytes(data)
@@ -154,12 +164,13 @@ def save(
     full.pop("weights_dtype", None)  # set from the argument only
     if weights_dtype != "float32":
         full["weights_dtype"] = weights_dtype
-    directory = pathlib.Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
     tensors = {
         k: v.detach().to("cpu", WEIGHT_DTYPES["float32" if k in NORM_BUFFERS else weights_dtype], copy=True).contiguous()
         for k, v in model.state_dict().items()
     }
+    check_finite(tensors, f"the state dict of {model.ARCH!r}")
+    directory = pathlib.Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
     data = st_save(tensors, metadata={"format": "pt", "arch": full["arch"], "layout": full["layout"]})
     _write(directory / WEIGHTS, data)
     _write(directory / SHA256, f"{_sha256(data)}  {WEIGHTS}\n".encode())
@@ -174,14 +185,26 @@ def _read(directory: pathlib.Path, name: str) -> bytes:
     return path.read_bytes()
 
 
-def load(directory: str | os.PathLike, device: str | torch.device = "cpu") -> tuple[IMUNet, dict[str, Any]]:
+def load(
+    directory: str | os.PathLike, device: str | torch.device = "cpu", sha256: str | None = None
+) -> tuple[IMUNet, dict[str, Any]]:
     """Loads a checkpoint written by :func:`save`; the model is returned in ``eval()`` mode.
 
+    Args:
+        directory: the checkpoint folder.
+        device: where the model goes.
+        sha256: the weights' expected hash. Without it, a folder named like a shipped
+            predictor must hold that predictor's weights
+            (:data:`~softgrasp_gym.predictor.pretrained.PRETRAINED_SHA256`).
+
     Raises:
-        ValueError: a missing file, a sha256 mismatch (truncated or tampered weights), an
-            unreadable config, an unknown architecture or layout, a config that contradicts
-            itself, or weights whose keys, shapes or dtypes do not match the network.
+        ValueError: a missing file, a sha256 mismatch (truncated or tampered weights, or
+            weights under a shipped name that are not the shipped ones), an unreadable
+            config, an unknown architecture or layout, a config that contradicts itself,
+            weights whose keys, shapes or dtypes do not match the network, or non-finite weights.
     """
+    from softgrasp_gym.predictor.pretrained import PRETRAINED_SHA256
+
     directory = pathlib.Path(directory)
     if not directory.is_dir():
         raise ValueError(f"checkpoint directory {directory} does not exist")
@@ -195,6 +218,15 @@ def load(directory: str | os.PathLike, device: str | torch.device = "cpu") -> tu
         raise ValueError(
             f"{WEIGHTS} sha256 mismatch: expected {expected} (from {SHA256}), got {actual}; "
             "the weights file is truncated or was modified"
+        )
+    if sha256 is not None and actual != sha256:
+        raise ValueError(f"{directory / WEIGHTS} has sha256 {actual}, expected {sha256}: the weights were modified")
+    shipped = PRETRAINED_SHA256.get(directory.name)
+    if sha256 is None and shipped is not None and actual != shipped:
+        raise ValueError(
+            f"{directory / WEIGHTS} has sha256 {actual}, but the shipped predictor {directory.name!r} has {shipped} "
+            "(recorded in softgrasp_gym.predictor.pretrained): these weights were modified, and a regenerated "
+            f"{SHA256} does not make them the shipped ones; give your own model another folder name"
         )
     try:
         config = json.loads(_read(directory, CONFIG).decode("utf-8"))
@@ -225,6 +257,7 @@ def load(directory: str | os.PathLike, device: str | torch.device = "cpu") -> tu
     if dtype_name not in WEIGHT_DTYPES:
         raise ValueError(f"{CONFIG} weights_dtype {dtype_name!r} is not one of {sorted(WEIGHT_DTYPES)}")
     _check_state(model, tensors, WEIGHT_DTYPES[dtype_name])
+    check_finite(tensors, str(directory / WEIGHTS))
     model.load_state_dict({k: v.to(torch.float32) for k, v in tensors.items()}, strict=True)
 
     norm = config["normalisation"]

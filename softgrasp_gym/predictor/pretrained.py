@@ -3,8 +3,9 @@
 The checkpoints live inside the package (``softgrasp_gym/predictor/weights/<name>/``);
 ``weights/MODEL_CARD.md`` gives, for each, the command, data, seeds and evaluation figures.
 Nothing is downloaded: :func:`load_pretrained` reads the packaged files through
-:func:`~softgrasp_gym.predictor.checkpoint.load`, which checks the sha256 and matches the
-keys strictly.
+:func:`~softgrasp_gym.predictor.checkpoint.load`, which matches the keys strictly and checks
+the weights' sha256 against :data:`PRETRAINED_SHA256`, recorded here in the code (a
+regenerated ``.sha256`` beside altered weights does not pass), and refuses non-finite weights.
 """
 
 from __future__ import annotations
@@ -26,6 +27,15 @@ PRETRAINED: dict[str, str] = {
     "softhand-averta17-gru3": "SoftHand, averta17 glove: Averta 2021 GRU, delta 3 s, success/central/lateral",
 }
 
+#: name -> sha256 of its shipped ``model.safetensors`` (update with the weights, never from the files).
+PRETRAINED_SHA256: dict[str, str] = {
+    "softhand-arapi16-classifier": "168748d42c4262cb09cf940370e91920e1d2890463e3a37d0006e777d084b3b1",
+    "softhand-arapi16-predictor": "021035a7478d22d14b57f09615f5b554b9919f14e4ba6f37ff8fbe4770cfa1f9",
+    "softhand-averta17-gru1": "f225d91c1572be47630ebe694118acf839c7177a3d05aa67b9098adf6fccbe80",
+    "softhand-averta17-gru2": "7c2ea1d41fb8fcd777ef8f1fa5fc0a850ba584c35a5763c561ec868c4aec826c",
+    "softhand-averta17-gru3": "aa91124349793d9cbdfec05f22c5f9ed422c128c5bfe003d6dbabbe59ccc0745",
+}
+
 
 def pretrained_dir(name: str) -> pathlib.Path:
     """The packaged checkpoint directory of ``name``."""
@@ -39,9 +49,10 @@ def load_pretrained(name: str, device: str | torch.device = "cpu") -> tuple[IMUN
     """The shipped network ``name`` (in ``eval()`` mode) and its config.
 
     Raises:
-        ValueError: an unknown name, or packaged files that fail the checkpoint checks.
+        ValueError: an unknown name, or packaged files that fail the checkpoint checks
+            (weights whose sha256 is not the recorded one included).
     """
-    return load(pretrained_dir(name), device=device)
+    return load(pretrained_dir(name), device=device, sha256=PRETRAINED_SHA256[name])
 
 
-__all__ = ["PRETRAINED", "load_pretrained", "pretrained_dir"]
+__all__ = ["PRETRAINED", "PRETRAINED_SHA256", "load_pretrained", "pretrained_dir"]
