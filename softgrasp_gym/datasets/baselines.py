@@ -1,9 +1,13 @@
-"""Non-neural baselines on a dataset, in numpy: is the signal there, and is nothing else?
+"""Non-neural baselines on a dataset: is the signal there, and is nothing else?
 
 - :func:`slip_baseline`: windowed RMS and spectral-band features of the IMUs, one logistic
-  regression, per-window labels from ``Y`` (slipping from stable), split by trial.
+  regression (scikit-learn), per-window labels from ``Y`` (slipping from stable), split by trial.
 - :func:`leakage_baseline`: classifiers that see only a segment's length, padding and
   position in its trial; on a leak-free segmentation they score at the majority-class rate.
+  The nearest-centroid and k-NN rules are written here because their tie-breaking is part of
+  the check (constant features must give the majority class, not the first index).
+
+Needs scikit-learn (the ``train`` extra).
 """
 
 from __future__ import annotations
@@ -11,6 +15,13 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+
+try:
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+except ImportError as error:
+    raise ImportError("the dataset baselines need scikit-learn: pip install 'softgrasp-gym[train]'") from error
 
 from softgrasp_gym.datasets.segment import stratified_split
 from softgrasp_gym.datasets.storage import SAMPLE_RATE, Dataset
@@ -64,77 +75,11 @@ def window_labels(y: np.ndarray, window: int = 35, hop: int = 17) -> np.ndarray:
 # --------------------------------------------------------------------------- classifiers
 
 
-class Standardizer:
-    def fit(self, x: np.ndarray) -> Standardizer:
-        self.mean = x.mean(axis=0)
-        std = x.std(axis=0)
-        self.std = np.where(std > 1e-12, std, 1.0)
-        return self
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        return (x - self.mean) / self.std
-
-
-def fit_logistic(x: np.ndarray, y: np.ndarray, n_classes: int, l2: float = 1e-2, iters: int = 25) -> np.ndarray:
-    """Multinomial logistic regression by Newton's method (numpy); returns ``(F + 1, K)``
-    weights (last row: bias). ``x`` should be standardised; ``l2`` is per sample."""
-    n, f = x.shape
-    xb = np.hstack([x, np.ones((n, 1))])
-    k = n_classes
-    onehot = np.eye(k)[y]
-    w = np.zeros((f + 1, k))
-    reg = np.full(f + 1, l2 * n)
-    reg[-1] = 1e-8 * n  # (almost) no penalty on the bias
-    for _ in range(iters):
-        p = _softmax(xb @ w)
-        if k == 2:
-            # binary: one free logit v = w1 - w0; Newton steps solved by conjugate gradients
-            # (matrix-vector products only: a dense LAPACK solve is slow on a busy machine)
-            v = w[:, 1] - w[:, 0]
-            grad = xb.T @ (p[:, 1] - onehot[:, 1]) + reg * v
-            s = p[:, 1] * p[:, 0]
-            v = v - _conjugate_gradient(lambda u: xb.T @ (s * (xb @ u)) + reg * u, grad)
-            w[:, 1], w[:, 0] = v / 2.0, -v / 2.0
-        else:
-            # damped block-diagonal Newton steps, one class at a time (few features)
-            grad = xb.T @ (p - onehot) + reg[:, None] * w
-            for c in range(k):
-                s = p[:, c] * (1 - p[:, c])
-                h = (xb * s[:, None]).T @ xb + np.diag(reg)
-                w[:, c] -= 0.5 * np.linalg.solve(h, grad[:, c])
-        if np.abs(grad).max() < 1e-6 * n:
-            break
-    return w
-
-
-def _conjugate_gradient(matvec, b: np.ndarray, iters: int = 200, tol: float = 1e-10) -> np.ndarray:
-    """Solve ``A x = b`` for a symmetric positive-definite ``A`` given as ``matvec``."""
-    x = np.zeros_like(b)
-    r = b.copy()
-    d = r.copy()
-    rr = float(r @ r)
-    stop = tol * max(rr, 1e-300)
-    for _ in range(iters):
-        if rr <= stop:
-            break
-        ad = matvec(d)
-        alpha = rr / float(d @ ad)
-        x += alpha * d
-        r -= alpha * ad
-        rr_new = float(r @ r)
-        d = r + (rr_new / rr) * d
-        rr = rr_new
-    return x
-
-
-def predict_logistic(w: np.ndarray, x: np.ndarray) -> np.ndarray:
-    return np.argmax(np.hstack([x, np.ones((len(x), 1))]) @ w, axis=1)
-
-
-def _softmax(z: np.ndarray) -> np.ndarray:
-    z = z - z.max(axis=1, keepdims=True)
-    e = np.exp(z)
-    return e / e.sum(axis=1, keepdims=True)
+def logistic_regression(l2: float, n: int) -> LogisticRegression:
+    """Logistic regression (L-BFGS; multinomial beyond two classes) minimising the summed
+    log-loss plus ``l2 * n / 2`` times the squared weights (``C = 1 / (l2 * n)``, the bias
+    unpenalised): ``l2`` is the ridge penalty per sample of ``n``. Expects standardised features."""
+    return LogisticRegression(C=1.0 / (l2 * n), tol=1e-10, max_iter=1000)
 
 
 def _majority(y: np.ndarray, n_classes: int) -> int:
@@ -226,8 +171,7 @@ def slip_baseline(
         ytr = np.concatenate([labels[p] for p in split["train"]])
         xte = np.concatenate([features[p] for p in split["test"]])
         yte = np.concatenate([labels[p] for p in split["test"]])
-        scale = Standardizer().fit(xtr)
-        pred = predict_logistic(fit_logistic(scale(xtr), ytr, 2, l2=l2), scale(xte))
+        pred = make_pipeline(StandardScaler(), logistic_regression(l2, len(ytr))).fit(xtr, ytr).predict(xte)
         recalls = [float(np.mean(pred[yte == c] == c)) for c in (0, 1) if np.any(yte == c)]
         runs.append({
             "accuracy": float(np.mean(pred == yte)),
@@ -290,14 +234,17 @@ def leakage_baseline(segments, n_splits: int = 10, seed: int = 0, features=None)
         te = split["test"]
         if len(te) == 0 or len(tr) == 0:
             raise ValueError("too few segments for a held-out split")
-        scale = Standardizer().fit(x[tr])
-        xtr, xte = scale(x[tr]), scale(x[te])
+        scale = StandardScaler().fit(x[tr])
+        xtr, xte = scale.transform(x[tr]), scale.transform(x[te])
         majority = _majority(y[tr], k)
         majority_rates.append(float(np.mean(y[te] == majority)))
         scores["majority"].append(majority_rates[-1])
         scores["nearest_centroid"].append(float(np.mean(_nearest_centroid(xtr, y[tr], xte, k) == y[te])))
-        w = fit_logistic(xtr, y[tr], k, l2=1e-3)
-        scores["logistic"].append(float(np.mean(predict_logistic(w, xte) == y[te])))
+        if len(np.unique(y[tr])) > 1:
+            logistic = logistic_regression(1e-3, len(tr)).fit(xtr, y[tr]).predict(xte)
+        else:  # one class: scikit-learn refuses to fit, the answer is that class
+            logistic = np.full(len(te), majority)
+        scores["logistic"].append(float(np.mean(logistic == y[te])))
         scores["knn5"].append(float(np.mean(_knn(xtr, y[tr], xte, k) == y[te])))
     return LeakageResult(
         features=tuple(names),
