@@ -70,8 +70,10 @@ def _add_agent_parsers(sub) -> None:
     run.add_argument("--predictor", default=None)
     run.add_argument("--root", type=pathlib.Path, default=pathlib.Path("leaderboards"))
     run.add_argument("--episodes", type=positive_int, default=None, help="override the spec's count (smoke tests)")
-    render = bsub.add_parser("render", help="write leaderboards/README.md from every results file")
+    render = bsub.add_parser("render", help="write leaderboards/README.md (and a web site) from every results file")
     render.add_argument("--root", type=pathlib.Path, default=pathlib.Path("leaderboards"))
+    render.add_argument("--html", type=pathlib.Path, default=None, metavar="DIR",
+                        help="also write the static web site (one sortable page per task) into DIR")
 
 
 def _predictor_name(value: str | None) -> str | None:
@@ -110,7 +112,7 @@ def _run_agents(args) -> int:
     else:
         from softgrasp_gym.leaderboard import render
 
-        print(render(args.root))
+        print(render(args.root, html=args.html))
     return 0
 
 

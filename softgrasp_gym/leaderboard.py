@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import functools
 import json
-import math
 import os
 import pathlib
 import subprocess
@@ -31,7 +31,7 @@ import numpy as np
 SCHEMA_VERSION = 1
 DIRECTIONS = ("higher", "lower")
 KINDS = ("rate", "mean")
-Z95 = 1.959963984540054
+CONFIDENCE = 0.95
 BOOTSTRAP_RESAMPLES = 10_000
 #: metric name -> the per-episode record field it averages
 METRIC_FIELDS = {
@@ -119,23 +119,32 @@ def load_spec(task: str, root: str | pathlib.Path = "leaderboards") -> Benchmark
 
 
 # -- statistics ---------------------------------------------------------------------------
-def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion."""
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    low = 0.0 if successes == 0 else max(0.0, centre - half)  # exact ends: no rounding residue
-    high = 1.0 if successes == n else min(1.0, centre + half)
+def wilson(successes: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (``scipy.stats.binomtest``)."""
+    from scipy.stats import binomtest
+
+    ci = binomtest(successes, n).proportion_ci(confidence_level=confidence, method="wilson")
+    low = 0.0 if successes == 0 else float(ci.low)  # exact ends: no rounding residue
+    high = 1.0 if successes == n else float(ci.high)
     return low, high
 
 
-def bootstrap_mean(values: np.ndarray, seed: int, resamples: int = BOOTSTRAP_RESAMPLES) -> tuple[float, float]:
-    """Seeded percentile-bootstrap 95 % interval of a mean."""
+def bootstrap_mean(values: np.ndarray, seed: int, resamples: int = BOOTSTRAP_RESAMPLES,
+                   confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Seeded percentile-bootstrap interval of a mean (``scipy.stats.bootstrap``).
+
+    Percentile rather than scipy's default BCa: it is the method every published result
+    was computed with (same resamples, equal to 1e-15). One value has no spread: its
+    interval is the value itself.
+    """
+    from scipy.stats import bootstrap
+
     values = np.asarray(values, dtype=np.float64)
-    rng = np.random.default_rng(seed)
-    means = values[rng.integers(0, len(values), size=(resamples, len(values)))].mean(axis=1)
-    low, high = np.percentile(means, [2.5, 97.5])
-    return float(low), float(high)
+    if len(values) == 1:
+        return float(values[0]), float(values[0])
+    ci = bootstrap((values,), np.mean, n_resamples=resamples, confidence_level=confidence,
+                   method="percentile", rng=np.random.default_rng(seed)).confidence_interval
+    return float(ci.low), float(ci.high)
 
 
 def metric_values(spec: BenchmarkSpec, records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
@@ -151,45 +160,33 @@ def metric_values(spec: BenchmarkSpec, records: list[dict[str, Any]]) -> dict[st
 
 
 # -- results schema -----------------------------------------------------------------------
-def _require(doc: dict[str, Any], key: str, kind: Any, where: str) -> Any:
-    if key not in doc:
-        raise ValueError(f"{where}: missing key {key!r}")
-    value = doc[key]
-    if not isinstance(value, kind) or (isinstance(value, bool) and kind is not bool):
-        raise ValueError(f"{where}: {key!r} must be {kind}, got {value!r}")
-    return value
+#: JSON Schema (draft 2020-12) of a results file, shipped inside the package.
+RESULTS_SCHEMA = pathlib.Path(__file__).with_name("leaderboard_schema.json")
+
+
+@functools.lru_cache(maxsize=1)
+def _results_validator():
+    import jsonschema
+
+    schema = json.loads(RESULTS_SCHEMA.read_text())
+    jsonschema.Draft202012Validator.check_schema(schema)
+    return jsonschema.Draft202012Validator(schema)
 
 
 def validate_results(doc: Any, spec: BenchmarkSpec | None = None, where: str = "results") -> None:
-    """Check a results document against the schema (and the spec, if given)."""
-    if not isinstance(doc, dict):
-        raise ValueError(f"{where}: expected a JSON object, got {type(doc).__name__}")
-    expected = {"schema_version", "task", "spec_version", "env_id", "entry", "policy", "group", "versions",
-                "commit", "created", "root_seed", "seeds", "episodes", "metrics", "episodes_per_second"}
-    if set(doc) != expected:
-        raise ValueError(f"{where}: expected exactly the keys {sorted(expected)}, got {sorted(doc)}")
-    if _require(doc, "schema_version", int, where) != SCHEMA_VERSION:
-        raise ValueError(f"{where}: schema_version {doc['schema_version']} is not {SCHEMA_VERSION}")
-    for key in ("task", "env_id", "entry", "policy", "commit", "created"):
-        _require(doc, key, str, where)
-    if doc["group"] is not None and not isinstance(doc["group"], str):
-        raise ValueError(f"{where}: 'group' must be a string or null, got {doc['group']!r}")
-    for key in ("spec_version", "root_seed", "episodes"):
-        _require(doc, key, int, where)
-    _require(doc, "episodes_per_second", (int, float), where)
-    versions = _require(doc, "versions", dict, where)
-    for key in ("softgrasp-gym", "mujoco"):
-        _require(versions, key, str, f"{where} versions")
-    seeds = _require(doc, "seeds", list, where)
-    if len(seeds) != doc["episodes"] or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
-        raise ValueError(f"{where}: 'seeds' must list {doc['episodes']} integer episode seeds")
-    metrics = _require(doc, "metrics", dict, where)
-    for name, entry in metrics.items():
-        if not isinstance(entry, dict) or set(entry) != {"value", "ci95"}:
-            raise ValueError(f"{where}: metric {name!r} needs exactly 'value' and 'ci95'")
-        value, ci = entry["value"], entry["ci95"]
-        if not (isinstance(value, (int, float)) and isinstance(ci, list) and len(ci) == 2
-                and all(isinstance(c, (int, float)) for c in ci) and ci[0] <= value <= ci[1]):
+    """Check a results document against :data:`RESULTS_SCHEMA` (``jsonschema``), then what a
+    schema cannot say: one seed per episode, each value inside its interval, and (given a
+    spec) the task, spec version, env id and metric names of the spec."""
+    import jsonschema
+
+    error = jsonschema.exceptions.best_match(_results_validator().iter_errors(doc))
+    if error is not None:
+        raise ValueError(f"{where}: {error.json_path}: {error.message}")
+    if len(doc["seeds"]) != doc["episodes"]:
+        raise ValueError(f"{where}: 'seeds' must list {doc['episodes']} integer episode seeds, got {len(doc['seeds'])}")
+    for name, entry in doc["metrics"].items():
+        low, high = entry["ci95"]
+        if not low <= entry["value"] <= high:
             raise ValueError(f"{where}: metric {name!r} needs a number inside its [low, high] ci95, got {entry!r}")
     if spec is not None:
         if (doc["task"], doc["spec_version"], doc["env_id"]) != (spec.task, spec.spec_version, spec.env_id):
@@ -197,8 +194,8 @@ def validate_results(doc: Any, spec: BenchmarkSpec | None = None, where: str = "
                 f"{where}: written for {doc['task']} spec v{doc['spec_version']} ({doc['env_id']}), "
                 f"but the spec is {spec.task} v{spec.spec_version} ({spec.env_id})"
             )
-        if set(metrics) != {m.name for m in spec.metrics}:
-            raise ValueError(f"{where}: metrics {sorted(metrics)} differ from the spec's")
+        if set(doc["metrics"]) != {m.name for m in spec.metrics}:
+            raise ValueError(f"{where}: metrics {sorted(doc['metrics'])} differ from the spec's")
 
 
 def write_atomic(path: pathlib.Path, text: str) -> None:
@@ -268,49 +265,107 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     return path
 
 
-def _fmt(entry: dict[str, float]) -> str:
+def fmt_metric(entry: dict[str, Any]) -> str:
+    """``value [low, high]`` to 3 decimals."""
     low, high = entry["ci95"]
     return f"{entry['value']:.3f} [{low:.3f}, {high:.3f}]"
 
 
-def render(root: str | pathlib.Path = "leaderboards") -> pathlib.Path:
-    """Rebuild ``README.md`` from every results file (each validated against its spec)."""
+@dataclasses.dataclass(frozen=True)
+class Table:
+    """A task's spec and its results documents, validated and ranked by the primary metric."""
+
+    spec: BenchmarkSpec
+    docs: tuple[dict[str, Any], ...]
+
+    def groups(self) -> dict[str, tuple[int, dict[str, tuple[float, float]]]]:
+        """Group name -> (entries, metric -> (mean, sd) of the entries' values; sd 0 for one entry)."""
+        members: dict[str, list[dict[str, Any]]] = {}
+        for doc in self.docs:
+            if doc["group"]:
+                members.setdefault(doc["group"], []).append(doc)
+        out = {}
+        for name, docs in sorted(members.items()):
+            stats = {}
+            for metric in self.spec.metrics:
+                values = np.array([d["metrics"][metric.name]["value"] for d in docs])
+                stats[metric.name] = (float(values.mean()), float(values.std(ddof=1)) if len(docs) > 1 else 0.0)
+            out[name] = (len(docs), stats)
+        return out
+
+
+def load_tables(root: str | pathlib.Path = "leaderboards") -> list[Table]:
+    """Every spec under ``root/specs`` with its results files, each validated against the spec.
+
+    Raises:
+        ValueError: ``root`` has no ``specs/`` folder, or a spec or results file is invalid
+            (the message names the file).
+    """
     root = pathlib.Path(root)
-    lines = ["# Leaderboards", "", "Generated by `softgrasp leaderboard render` from `results/`; do not edit.",
-             "Values are means over the spec's seeded episodes with 95 % confidence intervals (Wilson for",
-             "rates, bootstrap for means). Loading an SB3 `.zip` runs pickled code: evaluate only trusted files.", ""]
+    if not (root / "specs").is_dir():
+        raise ValueError(f"leaderboard root {root} has no specs/ folder (expected specs/<Task>.yml and results/<Task>/)")
+    tables = []
     for spec_file in sorted((root / "specs").glob("*.yml")):
         spec = load_spec(spec_file.stem, root)
         docs = []
         for path in sorted((root / "results" / spec.task).glob("*.json")):
-            doc = json.loads(path.read_text())
+            try:
+                doc = json.loads(path.read_text())
+            except (UnicodeDecodeError, json.JSONDecodeError) as error:
+                raise ValueError(f"{path}: not a JSON file: {error}") from error
             validate_results(doc, spec, str(path))
             docs.append(doc)
         sign = -1.0 if next(m for m in spec.metrics if m.name == spec.primary).direction == "higher" else 1.0
         docs.sort(key=lambda d: (sign * d["metrics"][spec.primary]["value"], d["entry"]))
-        names = [m.name for m in spec.metrics]
+        tables.append(Table(spec, tuple(docs)))
+    return tables
+
+
+def render_markdown(tables: list[Table]) -> str:
+    """The text of ``README.md``: one ranked table per task, then its groups."""
+    lines = ["# Leaderboards", "", "Generated by `softgrasp leaderboard render` from `results/`; do not edit.",
+             "Values are means over the spec's seeded episodes with 95 % confidence intervals (Wilson for",
+             "rates, percentile bootstrap for means). Each results file follows the JSON Schema",
+             "`softgrasp_gym/leaderboard_schema.json` shipped in the package; `softgrasp leaderboard render",
+             "--html site` writes the same tables as a sortable web page with plots (`site/`).",
+             "Submit a policy in the safe format (`softgrasp export-policy`): loading an SB3 `.zip` runs",
+             "pickled code and needs `--trust-pickle`.", ""]
+    for table in tables:
+        spec, names = table.spec, [m.name for m in table.spec.metrics]
         arrows = {m.name: "↑" if m.direction == "higher" else "↓" for m in spec.metrics}
         lines += [f"## {spec.task} (spec v{spec.spec_version}, `{spec.env_id}`, {spec.episodes} episodes, "
                   f"objects `{spec.object_split['name']}`, ranked by {spec.primary})", ""]
         lines.append("| rank | entry | policy | " + " | ".join(f"{n} {arrows[n]}" for n in names) + " | episodes | commit |")
         lines.append("|" + "---|" * (len(names) + 5))
-        for rank, doc in enumerate(docs, 1):
-            cells = " | ".join(_fmt(doc["metrics"][n]) for n in names)
+        for rank, doc in enumerate(table.docs, 1):
+            cells = " | ".join(fmt_metric(doc["metrics"][n]) for n in names)
             lines.append(f"| {rank} | {doc['entry']} | `{doc['policy']}` | {cells} | {doc['episodes']} | {doc['commit'][:8]} |")
-        groups: dict[str, list[dict[str, Any]]] = {}
-        for doc in docs:
-            if doc["group"]:
-                groups.setdefault(doc["group"], []).append(doc)
+        groups = table.groups()
         if groups:
             lines += ["", "Groups (entries of one method over training seeds): mean +- sd of the entries' values.", "",
                       "| group | entries | " + " | ".join(names) + " |", "|" + "---|" * (len(names) + 2)]
-            for name, members in sorted(groups.items()):
-                cells = []
-                for n in names:
-                    values = np.array([d["metrics"][n]["value"] for d in members])
-                    cells.append(f"{values.mean():.3f} +- {values.std(ddof=1) if len(values) > 1 else 0.0:.3f}")
-                lines.append(f"| {name} | {len(members)} | " + " | ".join(cells) + " |")
+            for name, (count, stats) in groups.items():
+                cells = [f"{stats[n][0]:.3f} +- {stats[n][1]:.3f}" for n in names]
+                lines.append(f"| {name} | {count} | " + " | ".join(cells) + " |")
         lines.append("")
+    return "\n".join(lines)
+
+
+def render(root: str | pathlib.Path = "leaderboards", html: str | pathlib.Path | None = None) -> pathlib.Path:
+    """Rebuild ``root/README.md`` from every results file, and the web site in ``html`` if given.
+
+    Every file is validated before anything is written. Returns the README's path.
+    """
+    from softgrasp_gym.io import check_writable
+
+    root = pathlib.Path(root)
+    if html is not None:
+        check_writable(html, directory=True)
+    tables = load_tables(root)
+    if html is not None:
+        from softgrasp_gym.leaderboard_site import write_site
+
+        write_site(tables, html)
     path = root / "README.md"
-    write_atomic(path, "\n".join(lines))
+    write_atomic(path, render_markdown(tables))
     return path

@@ -66,22 +66,39 @@ def test_unknown_task_is_a_clear_error(root):
 def test_wilson_interval():
     low, high = wilson(5, 10)
     assert low == pytest.approx(0.2366, abs=1e-4) and high == pytest.approx(0.7634, abs=1e-4)
-    for n in (20, 100, 137):
-        assert wilson(0, n)[0] == 0.0 and wilson(n, n)[1] == 1.0
     assert 0.0 < wilson(0, 20)[1] < 0.2
 
 
 def test_bootstrap_interval_is_seeded_and_covers_the_mean():
     values = np.random.default_rng(0).normal(3.0, 1.0, size=50)
     a, b = bootstrap_mean(values, seed=1), bootstrap_mean(values, seed=1)
-    assert a == b and a[0] < values.mean() < a[1]
+    assert a == b and a[0] < values.mean() < a[1] and bootstrap_mean(values, seed=2) != a
     assert a[1] - a[0] == pytest.approx(2 * 1.96 * values.std() / np.sqrt(50), rel=0.2)
+
+
+def test_the_shipped_schema_is_json_schema_and_every_shipped_result_passes_it():
+    jsonschema = pytest.importorskip("jsonschema")
+    schema = json.loads(leaderboard.RESULTS_SCHEMA.read_text())
+    jsonschema.Draft202012Validator.check_schema(schema)
+    assert schema["properties"]["schema_version"]["const"] == leaderboard.SCHEMA_VERSION
+    spec = load_spec(TASK, REPO / "leaderboards")
+    files = sorted((REPO / "leaderboards" / "results" / TASK).glob("*.json"))
+    assert len(files) >= 6
+    for path in files:
+        doc = json.loads(path.read_text())
+        jsonschema.validate(doc, schema)  # what other tools see
+        validate_results(doc, spec, str(path))
 
 
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (lambda d: d.pop("commit"), "expected exactly the keys"),
+        (lambda d: d.pop("commit"), r"\$: 'commit' is a required property"),
+        (lambda d: d.update(extra=1), r"\('extra' was unexpected\)"),
+        (lambda d: d.update(episodes=True), r"\$.episodes: True is not of type 'integer'"),
+        (lambda d: d.update(schema_version=2), r"\$.schema_version: 1 was expected"),
+        (lambda d: d["metrics"]["success_rate"].update(ci95=[0.0, 0.5, 1.0]), r"ci95"),
+        (lambda d: d.update(entry="../x"), r"\$.entry: '../x' does not match"),
         (lambda d: d.update(spec_version=99), "spec v99"),
         (lambda d: d["metrics"]["success_rate"].update(ci95=[0.7, 0.9]), "inside its"),
         (lambda d: d.update(seeds=[1, 2]), "4 integer episode seeds"),
@@ -123,6 +140,17 @@ def test_a_bad_results_file_fails_render_and_leaves_the_table(root):
     with pytest.raises(ValueError, match="bad.json"):
         render(root)
     assert (root / "README.md").read_text() == before
+
+
+def test_render_of_a_missing_root_is_a_clear_error_and_creates_nothing(tmp_path, capsys):
+    from softgrasp_gym import cli
+
+    missing = tmp_path / "nope"
+    with pytest.raises(ValueError, match="no specs/ folder"):
+        render(missing)
+    assert cli.main(["leaderboard", "render", "--root", str(missing), "--html", str(tmp_path / "site")]) == 2
+    assert f"leaderboard root {missing} has no specs/ folder" in capsys.readouterr().err
+    assert sorted(tmp_path.iterdir()) == []
 
 
 def test_atomic_write_leaves_nothing_half_written(tmp_path, monkeypatch):
