@@ -1,6 +1,7 @@
 """Agents for softgrasp-gym tasks (installed as ``softgrasp_gym.agents``).
 
-- :mod:`~softgrasp_gym.agents.scripted`: the papers' approach / close / lift controller.
+- :class:`ScriptedGrasp` (from :mod:`softgrasp_gym.controllers`): the papers' approach /
+  close / lift controller, usable as a GraspLift policy.
 - :mod:`~softgrasp_gym.agents.baselines`: SlipHold baselines with SB3's ``predict``
   interface (``NoReaction``, ``MaxGrip``, ``PredictorTrigger``, ``RandomPolicy``).
 - :mod:`~softgrasp_gym.agents.hyperparams`, :mod:`~softgrasp_gym.agents.training`,
@@ -9,7 +10,7 @@
 """
 
 from softgrasp_gym.agents.baselines import ConstantGrip, MaxGrip, NoReaction, PredictorTrigger, RandomPolicy
-from softgrasp_gym.agents.scripted import ScriptedGrasp, ScriptedGraspConfig, grasp_for
+from softgrasp_gym.controllers.scripted import ScriptedGrasp, ScriptedGraspConfig, grasp_for
 
 __all__ = [
     "ConstantGrip",

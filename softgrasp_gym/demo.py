@@ -12,8 +12,8 @@ import pathlib
 import gymnasium as gym
 import numpy as np
 
-from softgrasp_gym.agents.scripted import ScriptedGrasp, grasp_for
-from softgrasp_gym.envs.grasp_lift import LIFT_TARGET
+from softgrasp_gym.controllers.scripted import ScriptedGrasp, grasp_for
+from softgrasp_gym.tasks.grasp_lift import LIFT_TARGET
 from softgrasp_gym.models.objects import OBJECT_GROUPS
 
 DEMO_OBJECTS = OBJECT_GROUPS["eigen"] + OBJECT_GROUPS["handles"]

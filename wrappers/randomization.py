@@ -99,11 +99,11 @@ class DomainRandomization(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._nominal: dict[int, tuple[Any, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         self.randomization: dict[str, float] = {}
 
-    def _hand_nominal(self, compiled) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        model = compiled.model
+    def _hand_nominal(self, sim) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        model = sim.model
         key = id(model)
         if key not in self._nominal:
-            dofs = np.asarray(compiled.hand.dof_adr, dtype=np.int64)
+            dofs = sim.hand_dofs()
             joints = np.unique(model.dof_jntid[dofs])
             self._nominal[key] = (
                 model,
@@ -132,10 +132,9 @@ class DomainRandomization(gym.Wrapper, gym.utils.RecordConstructorArgs):
         rng = self.env.np_random
         factors = {name: float(rng.uniform(*self.ranges[name])) for name in _FACTORS}
         sim = self.env.unwrapped.sim
-        c = sim._require()
-        model = c.model
-        joints, dofs, stiffness, damping = self._hand_nominal(c)
-        body, geoms = c.object_body, c.object_geoms
+        model = sim.model
+        joints, dofs, stiffness, damping = self._hand_nominal(sim)
+        body, geoms = sim.object_body(), sim.object_geoms()
         # the env wrote this episode's nominal mass, inertia and friction at its reset
         model.body_mass[body] *= factors["mass_scale"]
         model.body_inertia[body] *= factors["mass_scale"]

@@ -95,7 +95,7 @@ def run_trial(spec: TrialSpec, duration: float | None = None) -> TrialRecord:
         obj[k] = np.concatenate(sim.object_pose())
         time[k] = info["time"]
     touching, on_table = sim.contacts()
-    labels = env.labeler.finish(held_at_end=bool(touching.any()) and not on_table)
+    labels = env.task.labeler.finish(held_at_end=bool(touching.any()) and not on_table)
     env.close()
     meta = {
         **dataclasses.asdict(spec),

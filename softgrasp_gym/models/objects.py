@@ -492,7 +492,12 @@ def resolve_objects(selection: str | Sequence[str]) -> tuple[str, ...]:
     anything unknown or an empty selection.
     """
     valid = f"groups: {_choices(OBJECT_GROUPS)}; objects: {_choices(OBJECTS)}"
-    items = (selection,) if isinstance(selection, str) else tuple(selection)
+    if isinstance(selection, str):
+        items = (selection,)
+    elif isinstance(selection, (list, tuple)):
+        items = tuple(selection)
+    else:
+        raise ValueError(f"objects must be a name or a list of names, got {selection!r}; valid {valid}")
     names: list[str] = []
     unknown = []
     for item in items:

@@ -1,26 +1,32 @@
-"""Composes table, hand (with its floating wrist) and one object into a MuJoCo model.
+"""Composes a grasping scene from entities: a table, mounted hands and objects.
 
-The wrist is a free body pulled towards a mocap target by a weld equality whose soft
-constraint acts as a critically damped Cartesian impedance (stiffness set by
-``SceneSpec.wrist_timeconst``). Tasks move the target with bounded speed; the physics does
-the rest inside ``mj_step``, so the controller costs no Python per substep. The palm is
-gravity-compensated, as an arm's controller would do; the fingers are not.
+Every hand and arm is built in its own child ``MjSpec`` and attached with ``MjSpec.attach``
+under its entity prefix (``hand/``, or ``left/`` and ``right/`` in a two-arm scene), so two
+of anything are told apart by their prefix, never by hard-coded names. Objects are free
+bodies named after their entity (``object``). Each object has a wire from the table to its
+base (a tendon, slack unless a failure scenario shortens it).
 
-One accelerometer and one gyroscope are added per IMU site of the chosen glove layout, in
-that order, so ``sensordata`` reshapes to ``(n_imu, 6)`` directly.
+One accelerometer and one gyroscope are added per IMU site of the chosen glove layout, hand
+after hand, in that order, so each hand's slice of ``sensordata`` reshapes to
+``(n_imu, 6)``; then one force and one torque sensor per hand at its wrist (the interaction
+between the palm and the mount, in the palm frame).
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping, Sequence
 
 import mujoco
 
 from softgrasp_gym.models.hands import make_hand
-from softgrasp_gym.models.hands.base import HandBlueprint
+from softgrasp_gym.models.hands.base import Hand, HandBlueprint
+from softgrasp_gym.models.mounts import FloatingMount, Mount, MountBlueprint, attach_mounted_hand, resolve_mount
 from softgrasp_gym.models.objects import OBJECTS, ObjectBlueprint, build_object
 
 IMU_RATE_HZ = 70.0
+SINGLE_HAND = "hand"  # entity name of the hand in single-hand scenes
+SINGLE_OBJECT = "object"  # entity name of the object in single-object scenes
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,7 +36,7 @@ class SceneSpec:
     n_substeps: int = 7  # physics steps per IMU sample; timestep = 1 / (70 * n_substeps)
     table_half_size: tuple[float, float, float] = (0.35, 0.35, 0.02)
     table_friction: float = 0.6
-    wrist_timeconst: float = 0.01  # s, weld (impedance) time constant
+    wrist_timeconst: float = 0.01  # s, weld (impedance) time constant of a floating wrist
     impratio: float = 200.0  # frictional stiffness relative to normal: stops held objects creeping
     contact_timeconst: float = 0.02  # s, contact stiffness (MuJoCo solref); 0.01 ejects falling objects
     solver_iterations: int = 50
@@ -51,26 +57,107 @@ class SceneSpec:
 
 
 @dataclasses.dataclass(frozen=True)
-class SceneBlueprint:
-    """Names of a compiled scene's parts."""
+class Manipulator:
+    """One entity that grasps: a hand (builder) on a mount, under ``name/``."""
 
+    name: str
+    hand: Hand
+    mount: Mount = FloatingMount()
+
+
+@dataclasses.dataclass(frozen=True)
+class ManipulatorBlueprint:
+    """Names of one mounted hand in a compiled scene (all prefixed)."""
+
+    name: str
     hand: HandBlueprint
-    obj: ObjectBlueprint
+    mount: MountBlueprint
     imu_sites: tuple[str, ...]
-    wrist_body: str = "wrist"
-    wrist_target: str = "wrist_target"
+    wrench_sensors: tuple[str, str]  # force, torque at the wrist
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneBlueprint:
+    """Names of a compiled scene's entities.
+
+    ``hand``, ``obj``, ``imu_sites`` and ``tether`` name the only hand / object of a
+    single-hand scene (a ValueError in a scene with several).
+    """
+
+    manipulators: Mapping[str, ManipulatorBlueprint]
+    objects: Mapping[str, ObjectBlueprint]
+    object_types: Mapping[str, str]
+    tethers: Mapping[str, str]
     table_geom: str = "table"
-    tether: str = "tether"
+
+    def manipulator(self, name: str | None = None) -> ManipulatorBlueprint:
+        return self.manipulators[_only(self.manipulators, name, "hand")]
+
+    def object(self, name: str | None = None) -> ObjectBlueprint:
+        return self.objects[_only(self.objects, name, "object")]
+
+    @property
+    def hand(self) -> HandBlueprint:
+        return self.manipulator().hand
+
+    @property
+    def imu_sites(self) -> tuple[str, ...]:
+        return self.manipulator().imu_sites
+
+    @property
+    def obj(self) -> ObjectBlueprint:
+        return self.object()
+
+    @property
+    def tether(self) -> str:
+        return self.tethers[_only(self.objects, None, "object")]
 
 
-def build_scene(
-    hand: str, imu_layout: str, object_name: str, scene: SceneSpec | None = None
-) -> tuple[mujoco.MjSpec, SceneBlueprint]:
-    """Build the MjSpec of one hand grasping one object on a table (not yet compiled)."""
-    scene = scene or SceneSpec()
-    spec = mujoco.MjSpec()
-    spec.modelname = f"{hand}_{object_name}"
+def _only(entities: Mapping, name: str | None, kind: str) -> str:
+    """``name`` if it is an entity, the only entity when ``name`` is None, else ValueError."""
+    if name is None:
+        if len(entities) != 1:
+            raise ValueError(f"the scene has {len(entities)} {kind}s {sorted(entities)}: name one")
+        return next(iter(entities))
+    if name not in entities:
+        raise ValueError(f"unknown {kind} {name!r}; the scene has {sorted(entities)}")
+    return name
+
+
+def _configure(spec: mujoco.MjSpec, scene: SceneSpec) -> None:
+    """Compiler settings and contact defaults every spec of a scene shares (parts too)."""
     spec.compiler.degree = False
+    # Stiff, nearly hard contacts so that grasped objects sink < 1 mm into the fingers.
+    spec.default.geom.solref = [scene.contact_timeconst, 1.0]
+    spec.default.geom.solimp = [0.95, 0.99, 0.001, 0.5, 2.0]
+
+
+def compose_scene(
+    manipulators: Sequence[Manipulator],
+    objects: Mapping[str, str],
+    imu_layout: str,
+    scene: SceneSpec | None = None,
+) -> tuple[mujoco.MjSpec, SceneBlueprint]:
+    """Build the MjSpec of mounted hands and objects on a table (not yet compiled).
+
+    Args:
+        manipulators: the mounted hands; their names are the entity prefixes.
+        objects: entity name -> object type (a key of ``OBJECTS``).
+        imu_layout: glove layout every hand wears.
+        scene: simulation-wide settings.
+    """
+    scene = scene or SceneSpec()
+    names = [m.name for m in manipulators]
+    if not manipulators or len(set(names)) != len(names):
+        raise ValueError(f"manipulator names must be unique and at least one, got {names}")
+    if not objects:
+        raise ValueError("a scene needs at least one object")
+    unknown = [t for t in objects.values() if t not in OBJECTS]
+    if unknown:
+        raise ValueError(f"unknown object type(s) {unknown}; expected any of {sorted(OBJECTS)}")
+    spec = mujoco.MjSpec()
+    spec.modelname = "_".join([*(m.hand.name for m in manipulators), *objects.values()])
+    _configure(spec, scene)
     spec.option.timestep = scene.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -80,10 +167,6 @@ def build_scene(
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
     spec.visual.global_.offwidth = 640
     spec.visual.global_.offheight = 480
-
-    # Stiff, nearly hard contacts so that grasped objects sink < 1 mm into the fingers.
-    spec.default.geom.solref = [scene.contact_timeconst, 1.0]
-    spec.default.geom.solimp = [0.95, 0.99, 0.001, 0.5, 2.0]
 
     world = spec.worldbody
     world.add_light(pos=[0.3, -0.3, 1.2], dir=[-0.25, 0.25, -1.0], diffuse=[0.8, 0.8, 0.8])
@@ -101,48 +184,67 @@ def build_scene(
         name="front", pos=[0.32, 0.32, 0.30], xyaxes=[-0.7071, 0.7071, 0.0, -0.2225, -0.2225, 0.9492]
     )
 
-    target = world.add_body(name="wrist_target", mocap=True, pos=[0.0, 0.0, 0.3])
-    wrist = world.add_body(name="wrist", pos=[0.0, 0.0, 0.3], gravcomp=1.0)
-    wrist.add_freejoint(name="wrist_free")
-    hand_blueprint = make_hand(hand).build(wrist, spec)
-    spec.body("palm").gravcomp = 1.0
-    del target
+    def new_part() -> mujoco.MjSpec:
+        part = mujoco.MjSpec()
+        _configure(part, scene)
+        return part
 
-    weld = spec.add_equality(
-        name="wrist_impedance",
-        type=mujoco.mjtEq.mjEQ_WELD,
-        objtype=mujoco.mjtObj.mjOBJ_BODY,
-        name1="wrist",
-        name2="wrist_target",
+    mounted = {}
+    for m in manipulators:
+        mounted[m.name] = attach_mounted_hand(spec, f"{m.name}/", m.hand, m.mount, new_part, scene.wrist_timeconst)
+
+    object_blueprints, tethers = {}, {}
+    for name, kind in objects.items():
+        blueprint = build_object(spec, OBJECTS[kind], name=name)
+        for geom in blueprint.geoms:
+            # the object's surface, not the finger pads, sets the friction of its contacts
+            spec.geom(geom).priority = 1
+        object_blueprints[name] = blueprint
+    for name, blueprint in object_blueprints.items():
+        # A wire from the table to the object's base, slack unless a failure scenario shortens it.
+        world.add_site(name=f"{name}_tether_anchor", pos=[0.0, 0.0, 0.0])
+        spec.body(blueprint.body).add_site(name=f"{name}_tether_attach", pos=[0.0, 0.0, 0.0])
+        tether = spec.add_tendon(
+            name=f"{name}_tether", limited=True, range=[0.0, 10.0], width=0.001, rgba=[0.1, 0.1, 0.1, 0.0]
+        )
+        tether.solref_limit = [0.01, 2.0]  # a stiff, overdamped wire: pulls, stores little energy
+        tether.wrap_site(f"{name}_tether_anchor")
+        tether.wrap_site(f"{name}_tether_attach")
+        tethers[name] = tether.name
+
+    blueprints = {}
+    for name, (hand, mount) in mounted.items():
+        sites = hand.layout_sites(imu_layout)
+        for site in sites:
+            for kind, sensor_type in (
+                ("acc", mujoco.mjtSensor.mjSENS_ACCELEROMETER),
+                ("gyro", mujoco.mjtSensor.mjSENS_GYRO),
+            ):
+                spec.add_sensor(name=f"{site}_{kind}", type=sensor_type, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
+        blueprints[name] = (hand, mount, sites)
+    manipulator_blueprints = {}
+    for name, (hand, mount, sites) in blueprints.items():
+        site = f"{name}/wrist_ft"
+        for kind, sensor_type in (("force", mujoco.mjtSensor.mjSENS_FORCE), ("torque", mujoco.mjtSensor.mjSENS_TORQUE)):
+            spec.add_sensor(name=f"{site}_{kind}", type=sensor_type, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
+        manipulator_blueprints[name] = ManipulatorBlueprint(
+            name, hand, mount, sites, (f"{site}_force", f"{site}_torque")
+        )
+    return spec, SceneBlueprint(
+        manipulators=manipulator_blueprints,
+        objects=object_blueprints,
+        object_types=dict(objects),
+        tethers=tethers,
     )
-    weld.data[:11] = [0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1]
-    weld.solref = [scene.wrist_timeconst, 1.0]
 
-    obj_blueprint = build_object(spec, OBJECTS[object_name], name="object")
-    for geom in obj_blueprint.geoms:
-        # the object's surface, not the finger pads, sets the friction of its contacts
-        spec.geom(geom).priority = 1
 
-    # A wire from the table to the object's base, slack unless a failure scenario shortens it.
-    world.add_site(name="tether_anchor", pos=[0.0, 0.0, 0.0])
-    spec.body(obj_blueprint.body).add_site(name="tether_attach", pos=[0.0, 0.0, 0.0])
-    tether = spec.add_tendon(
-        name="tether", limited=True, range=[0.0, 10.0], width=0.001, rgba=[0.1, 0.1, 0.1, 0.0]
-    )
-    tether.solref_limit = [0.01, 2.0]  # a stiff, overdamped wire: pulls, stores little energy
-    tether.wrap_site("tether_anchor")
-    tether.wrap_site("tether_attach")
+def build_scene(
+    hand, imu_layout: str, object_name: str, scene: SceneSpec | None = None, mount="floating"
+) -> tuple[mujoco.MjSpec, SceneBlueprint]:
+    """One mounted hand (``hand/``) and one object (``object``) on the table.
 
-    sites = hand_blueprint.layout_sites(imu_layout)
-    for site in sites:
-        for kind, sensor_type in (
-            ("acc", mujoco.mjtSensor.mjSENS_ACCELEROMETER),
-            ("gyro", mujoco.mjtSensor.mjSENS_GYRO),
-        ):
-            spec.add_sensor(
-                name=f"{site}_{kind}",
-                type=sensor_type,
-                objtype=mujoco.mjtObj.mjOBJ_SITE,
-                objname=site,
-            )
-    return spec, SceneBlueprint(hand=hand_blueprint, obj=obj_blueprint, imu_sites=sites)
+    ``hand`` is a registered name or a hand spec; ``mount`` is ``"floating"``, an arm name
+    or a mount spec.
+    """
+    manipulator = Manipulator(SINGLE_HAND, make_hand(hand), resolve_mount(mount))
+    return compose_scene([manipulator], {SINGLE_OBJECT: object_name}, imu_layout, scene)

@@ -3,8 +3,8 @@
 When a grasped object slides over the compliant fingers, the asperities of its surface push
 the pads apart and the friction force fluctuates (stick-slip). The phalanges, light and
 elastically mounted, vibrate and the glove's IMUs record it. :class:`SlipVibration` adds
-that excitation to a :class:`~softgrasp_gym.envs.core.GraspSimulation` as a
-:class:`~softgrasp_gym.envs.core.Perturbation`: ``apply(sim)`` is called once per control
+that excitation to a :class:`~softgrasp_gym.sim.GraspSimulation` as a
+:class:`~softgrasp_gym.sim.Perturbation`: ``apply(sim)`` is called once per control
 period (1/70 s), after the applied forces were cleared and before the period's substeps.
 
 Model
@@ -26,7 +26,7 @@ point ``p_i``:
 * slip factor, zero while the contact sticks, continuous at the threshold, saturating:
   ``phi_i = e_i / (e_i + v0)`` with ``e_i = max(s_i - v_stick, 0)``,
 * rms amplitude ``A_i = G * R_surface * f_i * phi_i`` (N), ``R_surface`` the roughness factor
-  of the object's surface (``OBJECTS[sim.object_name].surface``; the pads are one material),
+  of the touched object's surface (``OBJECTS[kind].surface``; the pads are one material),
 * force on geom2's body at ``p_i``, and its opposite on geom1's body at the same point:
 
       F_i = A_i * xi_n[b_i](k) * n_i  -  k_t * A_i * xi_t[b_i](k) * (u_i / s_i)
@@ -88,7 +88,7 @@ from softgrasp_gym.models.objects import OBJECTS, SURFACE_FRICTION
 from softgrasp_gym.models.scene import IMU_RATE_HZ
 
 if TYPE_CHECKING:  # pragma: no cover
-    from softgrasp_gym.envs.core import GraspSimulation
+    from softgrasp_gym.sim import GraspSimulation
 
 __all__ = [
     "BLOCK",
@@ -330,7 +330,7 @@ class SlipVibration:
         self._noise: np.ndarray | None = None  # last len(h) - 1 white samples, (.., nbody * 2)
         self._block: np.ndarray | None = None  # (BLOCK, nbody, 2) clipped excitation samples
         self._k = BLOCK
-        self._roughness = 0.0
+        self._geom_roughness = _EMPTY
         self._clear_diagnostics()
 
     # -- episode ------------------------------------------------------------------------
@@ -386,16 +386,14 @@ class SlipVibration:
 
     # -- per model setup and the random process -----------------------------------------
     def _setup(self, sim: GraspSimulation) -> None:
-        c = sim._require()
-        m = c.model
+        m = sim.model
         h = _cached_impulse_response(self.episode_spec.band, 1.0 / sim.control_dt)
         taps = len(h)
         # row i of one block: y[i] = sum_j h[j] w[i - j]; the block's noise array holds the
         # taps - 1 previous samples first, so y[i] = toeplitz[i] @ noise
         lag = np.arange(BLOCK)[:, None] + (taps - 1) - np.arange(taps - 1 + BLOCK)[None, :]
         toeplitz = np.where((lag >= 0) & (lag < taps), h[np.clip(lag, 0, taps - 1)], 0.0)
-        is_object = np.asarray(c.is_object_geom, dtype=bool)
-        is_hand = np.asarray(c.hand.geom_to_part) >= 0
+        is_hand, is_object = sim.geom_masks()
         pair = np.outer(is_object, is_hand)
         geom_body = m.geom_bodyid.astype(np.int64)
         self._tables = _ModelTables(
@@ -407,7 +405,10 @@ class SlipVibration:
             elliptic=m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC,
             toeplitz=toeplitz,
         )
-        self._roughness = self.episode_spec.surface_roughness(OBJECTS[sim.object_name].surface)
+        self._geom_roughness = np.zeros(m.ngeom)  # of each object's geoms, 0 elsewhere
+        for obj in sim.object_names:
+            surface = OBJECTS[sim.object_type(obj)].surface
+            self._geom_roughness[sim.object_geoms(obj)] = self.episode_spec.surface_roughness(surface)
         # a filter that has always been running: its past input is white noise too
         self._noise = self._rng.standard_normal((taps - 1, m.nbody * 2))
         self._k = BLOCK
@@ -469,7 +470,8 @@ class SlipVibration:
             self._forces = np.zeros((ids.size, 3))
             return
         excess = np.maximum(excess, 0.0)
-        amplitude = (spec.gain * self._roughness) * fn * excess / (excess + spec.saturation_speed)
+        roughness = self._geom_roughness[geom].max(axis=1)  # the object's side of each pair
+        amplitude = (spec.gain * roughness) * fn * excess / (excess + spec.saturation_speed)
         x = xi[t.hand_body[geom].max(axis=1)]  # (n, 2): the hand body's normal, tangential
         local = np.empty((ids.size, 3))  # force on geom2's body in the contact frame
         local[:, 0] = amplitude * x[:, 0]

@@ -34,6 +34,7 @@ class HandBlueprint:
         closure_range: tendon lengths (open, fully closed) that map to closure 0 and 1.
         finger_geoms: finger name -> phalanx geom names, proximal to distal.
         palm_geoms: geoms of the palm.
+        palm_body: the palm's body (the hand's root, child of the wrist).
         palm_site: site at the palm centre, axes as the hand-local frame.
         approach_offsets: grasp name -> (wrist position relative to the object's base
             centre in metres, wrist quaternion wxyz) at the start of an approach.
@@ -47,9 +48,28 @@ class HandBlueprint:
     closure_range: tuple[float, float]
     finger_geoms: dict[str, tuple[str, ...]]
     palm_geoms: tuple[str, ...]
+    palm_body: str
     palm_site: str
     approach_offsets: dict[str, tuple[tuple[float, float, float], tuple[float, float, float, float]]]
     joint_names: tuple[str, ...]
+
+    def prefixed(self, prefix: str) -> HandBlueprint:
+        """The same names as they read after ``MjSpec.attach(prefix=prefix)``."""
+
+        def p(names):
+            return tuple(prefix + n for n in names)
+
+        return dataclasses.replace(
+            self,
+            imu_sites={layout: p(sites) for layout, sites in self.imu_sites.items()},
+            closure_tendon=prefix + self.closure_tendon,
+            closure_actuator=prefix + self.closure_actuator,
+            finger_geoms={finger: p(geoms) for finger, geoms in self.finger_geoms.items()},
+            palm_geoms=p(self.palm_geoms),
+            palm_body=prefix + self.palm_body,
+            palm_site=prefix + self.palm_site,
+            joint_names=p(self.joint_names),
+        )
 
     def layout_sites(self, layout: str) -> tuple[str, ...]:
         """IMU sites of one glove layout; a clear error if this hand has no such layout."""
@@ -138,9 +158,11 @@ def add_palm(wrist: mujoco.MjsBody, spec, **geom_options) -> mujoco.MjsBody:
 
 
 class Hand(Protocol):
-    """What a hand module exposes to the registry."""
+    """What a hand module exposes to the registry: a ``name``, the type of its spec
+    dataclass (``spec_type``) and a constructor taking an optional spec."""
 
     name: str
+    spec_type: type
 
     def build(self, wrist: mujoco.MjsBody, spec: mujoco.MjSpec) -> HandBlueprint:
         """Add the hand's bodies, joints, sites, tendon and actuator under ``wrist``."""

@@ -245,6 +245,8 @@ class RBOHand:
 
     name = "rbo"
 
+    spec_type = RBOHandSpec
+
     def __init__(self, spec: RBOHandSpec | None = None) -> None:
         self.spec = spec or RBOHandSpec()
 
@@ -357,6 +359,7 @@ class RBOHand:
             closure_range=(0.0, closed_length),
             finger_geoms=finger_geoms,
             palm_geoms=("palm_geom",),
+            palm_body=palm.name,
             palm_site="palm_center",
             approach_offsets=approach_offsets(np.array([s.grasp_centre_x, 0.0, -hz])),
             joint_names=tuple(joints),

@@ -104,6 +104,8 @@ class SoftHand:
 
     name = "softhand"
 
+    spec_type = SoftHandSpec
+
     def __init__(self, spec: SoftHandSpec | None = None) -> None:
         self.spec = spec or SoftHandSpec()
 
@@ -262,6 +264,7 @@ class SoftHand:
             closure_range=(open_length, closed_length),
             finger_geoms=finger_geoms,
             palm_geoms=("palm_geom",),
+            palm_body=palm.name,
             palm_site="palm_center",
             approach_offsets=approach_offsets(np.array([s.grasp_centre_x, 0.0, -hz])),
             joint_names=tuple(joints),

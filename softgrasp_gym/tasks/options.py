@@ -6,7 +6,8 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 
-from softgrasp_gym.models.hands import HANDS
+from softgrasp_gym.models.hands import make_hand
+from softgrasp_gym.models.mounts import resolve_mount
 from softgrasp_gym.models.objects import OBJECTS, resolve_objects
 from softgrasp_gym.models.scene import SceneSpec
 from softgrasp_gym.physics.labels import LabelSpec
@@ -18,9 +19,14 @@ from softgrasp_gym.sensors.noise import IMUNoiseSpec
 GRASPS = ("top", "lateral")
 #: Added mass drawn for a handle when no ``mass_range`` is given (Averta et al. 2021).
 HANDLE_ADDED_MASS = (0.2, 0.7)
+#: Object masses a hand-held object can have (kg): the hands' grips hold a few kilograms at
+#: most, and far beyond it the contact solver diverges while settling.
+MASS_LIMITS = (0.005, 10.0)
+FRICTION_LIMITS = (1e-3, 5.0)
+MAX_IMU_WINDOW = 70 * 60  # one minute of samples
 
 
-def _check_range(name: str, value, positive: bool) -> tuple[float, float] | None:
+def _check_range(name: str, value, limits: tuple[float, float]) -> tuple[float, float] | None:
     if value is None:
         return None
     try:
@@ -29,9 +35,15 @@ def _check_range(name: str, value, positive: bool) -> tuple[float, float] | None
         raise ValueError(f"{name} must be a pair (lo, hi) of numbers, got {value!r}") from None
     if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
         raise ValueError(f"{name} must satisfy lo <= hi with finite values, got {value!r}")
-    if positive and lo <= 0:
-        raise ValueError(f"{name} must be strictly positive, got {value!r}")
+    if lo < limits[0] or hi > limits[1]:
+        raise ValueError(f"{name}={value!r} must lie within [{limits[0]}, {limits[1]}]")
     return lo, hi
+
+
+def _check_bool(name: str, value) -> bool:
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return value
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,19 +51,23 @@ class TaskOptions:
     """Options every task accepts.
 
     Attributes:
-        hand: registered hand (``"softhand"``).
+        hand: a registered hand (``"softhand"``, ``"rbo"``) or a hand spec
+            (``SoftHandSpec(...)``, ``RBOHandSpec(...)``) to build it from.
+        mount: ``"floating"`` (a wrist welded to a mocap target), an arm name
+            (``"panda"``), or a :class:`FloatingMount` / :class:`ArmMount` (arm spec, base pose).
         imu_layout: glove layout, ``"arapi16"`` or ``"averta17"``.
         imu_noise: ``True`` for the default noise model, ``False`` for noise-free readings,
             or an :class:`IMUNoiseSpec`.
         objects: a group (``"eigen"``, ``"handles"``, ``"all"``), an object name or a list.
         grasp: ``"top"`` or ``"lateral"`` approach.
-        mass_range: total object mass drawn uniformly per episode (kg); ``None`` keeps an
-            eigen-object's own mass and adds 200-700 g to a handle.
+        mass_range: total object mass drawn uniformly per episode (kg, within
+            ``MASS_LIMITS``); ``None`` keeps an eigen-object's own mass and adds 200-700 g to
+            a handle.
         friction_range: sliding friction drawn per episode; ``None`` uses the surface's.
-        imu_window: IMU samples in the observation window (70 per second).
+        imu_window: IMU samples in the observation window (70 per second, at most one minute).
         privileged: add the object's pose to observations.
         scenario: failure scenario(s) drawn uniformly per episode: ``"none"``, ``"tether"``,
-            ``"mass"``, ``"pull"``, ``"weak_closure"`` or a list of them.
+            ``"mass"``, ``"pull"``, ``"weak_closure"`` (any registered name) or a list.
         scenario_spec: ranges of the scenarios' parameters.
         labels: thresholds of the ground-truth labeller.
         slip_vibration: ``True`` for the default texture / stick-slip excitation of sliding
@@ -60,7 +76,8 @@ class TaskOptions:
         scene: simulation settings (substeps, impedance, solver).
     """
 
-    hand: str = "softhand"
+    hand: object = "softhand"
+    mount: object = "floating"
     imu_layout: str = "arapi16"
     imu_noise: bool | IMUNoiseSpec = True
     objects: str | Sequence[str] = "eigen"
@@ -76,8 +93,8 @@ class TaskOptions:
     scene: SceneSpec = dataclasses.field(default_factory=SceneSpec)
 
     def __post_init__(self) -> None:
-        if self.hand not in HANDS:
-            raise ValueError(f"unknown hand {self.hand!r}; expected one of {sorted(HANDS)}")
+        make_hand(self.hand)  # a clear error for an unknown name or a foreign spec
+        object.__setattr__(self, "mount", resolve_mount(self.mount))
         check_layout(self.imu_layout)
         if not isinstance(self.imu_noise, (bool, IMUNoiseSpec)):
             raise ValueError(
@@ -86,12 +103,15 @@ class TaskOptions:
         object.__setattr__(self, "objects", resolve_objects(self.objects))
         if self.grasp not in GRASPS:
             raise ValueError(f"unknown grasp {self.grasp!r}; expected one of {GRASPS}")
-        object.__setattr__(self, "mass_range", _check_range("mass_range", self.mass_range, True))
+        object.__setattr__(self, "mass_range", _check_range("mass_range", self.mass_range, MASS_LIMITS))
         object.__setattr__(
-            self, "friction_range", _check_range("friction_range", self.friction_range, True)
+            self, "friction_range", _check_range("friction_range", self.friction_range, FRICTION_LIMITS)
         )
-        if not isinstance(self.imu_window, int) or self.imu_window < 1:
-            raise ValueError(f"imu_window must be a positive int, got {self.imu_window!r}")
+        if isinstance(self.imu_window, bool) or not isinstance(self.imu_window, int) or not (
+            1 <= self.imu_window <= MAX_IMU_WINDOW
+        ):
+            raise ValueError(f"imu_window must be an int in [1, {MAX_IMU_WINDOW}], got {self.imu_window!r}")
+        _check_bool("privileged", self.privileged)
         object.__setattr__(self, "scenario", check_scenarios(self.scenario))
         if not isinstance(self.scenario_spec, ScenarioSpec):
             raise ValueError(f"scenario_spec must be a ScenarioSpec, got {self.scenario_spec!r}")
@@ -112,6 +132,10 @@ class TaskOptions:
         if unknown:
             raise ValueError(f"unknown task option(s) {unknown}; expected any of {sorted(known)}")
         return cls(**kwargs)
+
+    @property
+    def hand_name(self) -> str:
+        return make_hand(self.hand).name
 
     @property
     def noise_spec(self) -> IMUNoiseSpec | None:

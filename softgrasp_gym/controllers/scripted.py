@@ -12,9 +12,12 @@ import dataclasses
 
 import numpy as np
 
-from softgrasp_gym.envs.base import MAX_WRIST_SPEED
-from softgrasp_gym.envs.grasp_lift import APPROACH_DIRECTIONS, APPROACH_HEIGHT
+from softgrasp_gym.controllers.wrist import MAX_WRIST_SPEED
 from softgrasp_gym.models.objects import OBJECTS
+
+APPROACH_HEIGHT = 0.06  # m between the palm centre and the grasp point at the start
+#: Direction in which the hand moves to reach the object, per grasp (world frame).
+APPROACH_DIRECTIONS = {"top": np.array([0.0, 0.0, -1.0]), "lateral": np.array([0.0, 1.0, 0.0])}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,7 +33,7 @@ class ScriptedGraspConfig:
 
 
 class ScriptedGrasp:
-    """Feed-forward grasp controller for GraspLift tasks.
+    """Feed-forward grasp controller for GraspLift tasks (and SlipHold's pre-grasp).
 
     Args:
         grasp: ``"top"`` or ``"lateral"``, as the env's ``grasp`` option.

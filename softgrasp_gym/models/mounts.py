@@ -1,0 +1,165 @@
+"""Mounts: what carries a hand's wrist. A floating wrist (a weld to a mocap target) or an arm.
+
+| mount | what holds the wrist | how a wrist-pose target is followed |
+|---|---|---|
+| ``"floating"`` (:class:`FloatingMount`) | a free body, gravity-compensated | a weld equality to a mocap body: a critically damped Cartesian spring inside ``mj_step`` (``SceneSpec.wrist_timeconst``) |
+| ``"panda"`` or any arm in ``ARMS`` (:class:`ArmMount`) | the arm's flange, through a fixed adapter | damped-least-squares IK at 70 Hz to joint references, joint impedance with gravity compensation inside ``mj_step`` (:mod:`softgrasp_gym.sim.mounts`) |
+
+The hand's wrist frame is the same on both: its origin at the wrist, ``+x`` towards the
+fingertips. On an arm the adapter puts the hand's ``+x`` along the flange's ``z`` (the hand
+continues the forearm, as the SoftHand is mounted on a Panda) and the hand's ``y`` (thumb
+side) along the flange's ``y``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+
+import mujoco
+
+from softgrasp_gym.models.arms import ARMS, ArmBlueprint
+from softgrasp_gym.models.hands.base import Hand, HandBlueprint
+
+#: Rotation of the hand's wrist frame in the flange frame: hand x = flange z, y = y, z = -x.
+HAND_ADAPTER_QUAT = (math.sqrt(0.5), 0.0, -math.sqrt(0.5), 0.0)
+START_HEIGHT = 0.3  # m: where a mounted wrist is built, before a reset places it
+
+
+@dataclasses.dataclass(frozen=True)
+class FloatingMount:
+    """The wrist is a free body welded to a mocap target (a Cartesian impedance)."""
+
+    kind = "floating"
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmMount:
+    """The wrist sits on an arm's flange.
+
+    Attributes:
+        arm: a registered arm name (``"panda"``) or its spec (e.g. ``PandaSpec(impedance="chapter")``).
+        base_pos: position of the arm's base in the world (m); the table top is at z = 0 and
+            its centre, where objects are placed, at the origin.
+        base_yaw: rotation of the base about the world z (rad).
+    """
+
+    arm: str | object = "panda"
+    base_pos: tuple[float, float, float] = (-0.55, 0.0, 0.0)
+    base_yaw: float = 0.0
+
+    kind = "arm"
+
+    def __post_init__(self) -> None:
+        make_arm(self.arm)  # validates the name or spec
+        if len(self.base_pos) != 3 or not all(math.isfinite(float(v)) for v in self.base_pos):
+            raise ValueError(f"base_pos={self.base_pos!r} must be 3 finite numbers (m)")
+        if not math.isfinite(float(self.base_yaw)):
+            raise ValueError(f"base_yaw={self.base_yaw!r} must be finite (rad)")
+
+
+Mount = FloatingMount | ArmMount
+
+
+def make_arm(value):
+    """An arm builder from a registered name or an arm spec instance."""
+    if isinstance(value, str):
+        if value not in ARMS:
+            raise ValueError(f"unknown arm {value!r}; expected one of {sorted(ARMS)}")
+        return ARMS[value]()
+    for arm in ARMS.values():
+        if isinstance(value, arm.spec_type):
+            return arm(value)
+    raise ValueError(
+        f"arm must be one of {sorted(ARMS)} or an arm spec "
+        f"({', '.join(a.spec_type.__name__ for a in ARMS.values())}), got {value!r}"
+    )
+
+
+def resolve_mount(value) -> Mount:
+    """``"floating"``, an arm name or a mount instance -> a mount spec; ValueError otherwise."""
+    if isinstance(value, (FloatingMount, ArmMount)):
+        return value
+    if value == "floating":
+        return FloatingMount()
+    if isinstance(value, str) and value in ARMS:
+        return ArmMount(arm=value)
+    raise ValueError(
+        f"unknown mount {value!r}; expected 'floating', an arm name {sorted(ARMS)}, "
+        "a FloatingMount or an ArmMount"
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class MountBlueprint:
+    """Names of a built mount, as compiled (prefixed).
+
+    Attributes:
+        kind: ``"floating"`` or ``"arm"``.
+        wrist_body: the hand's root body, whose pose is the wrist pose tasks control.
+        target_body: the mocap body the floating wrist is welded to (``None`` on an arm).
+        arm: the arm's names (``None`` when floating).
+    """
+
+    kind: str
+    wrist_body: str
+    target_body: str | None = None
+    arm: ArmBlueprint | None = None
+
+
+def _build_hand(hand: Hand, new_spec: Callable[[], mujoco.MjSpec]) -> tuple[mujoco.MjSpec, HandBlueprint]:
+    """The hand in its own child spec under a ``wrist`` root body, palm gravity-compensated."""
+    child = new_spec()
+    root = child.worldbody.add_body(name="wrist")
+    blueprint = hand.build(root, child)
+    child.body(blueprint.palm_body).gravcomp = 1.0
+    child.body(blueprint.palm_body).add_site(name="wrist_ft", pos=[0.0, 0.0, 0.0], size=[0.004, 0, 0])
+    return child, blueprint
+
+
+def attach_mounted_hand(
+    scene: mujoco.MjSpec,
+    prefix: str,
+    hand: Hand,
+    mount: Mount,
+    new_spec: Callable[[], mujoco.MjSpec],
+    wrist_timeconst: float,
+) -> tuple[HandBlueprint, MountBlueprint]:
+    """Add one mount carrying one hand to ``scene``; every name gets ``prefix``.
+
+    ``new_spec`` makes an empty child spec with the scene's compiler settings and contact
+    defaults, so that parts built apart and attached behave as if built in place.
+    """
+    hand_spec, hand_blueprint = _build_hand(hand, new_spec)
+    world = scene.worldbody
+    if isinstance(mount, FloatingMount):
+        target = world.add_body(name=f"{prefix}wrist_target", mocap=True, pos=[0.0, 0.0, START_HEIGHT])
+        wrist = world.add_frame(pos=[0.0, 0.0, START_HEIGHT]).attach_body(hand_spec.body("wrist"), prefix, "")
+        wrist.gravcomp = 1.0
+        # The massless wrist's inertial frame sits where v0's builder left it, START_HEIGHT
+        # above the body. It carries no mass; it only enters the solver's regularisation
+        # (body_invweight0, dof_length), and keeping it keeps v0's trajectories bit-identical.
+        wrist.ipos = [0.0, 0.0, START_HEIGHT]
+        wrist.add_freejoint(name=f"{prefix}wrist_free")
+        weld = scene.add_equality(
+            name=f"{prefix}wrist_impedance",
+            type=mujoco.mjtEq.mjEQ_WELD,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            name1=wrist.name,
+            name2=target.name,
+        )
+        weld.data[:11] = [0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1]
+        weld.solref = [wrist_timeconst, 1.0]
+        mount_blueprint = MountBlueprint("floating", wrist.name, target_body=target.name)
+    else:
+        arm_spec = new_spec()
+        arm_blueprint = make_arm(mount.arm).build(arm_spec).prefixed(prefix)
+        yaw = float(mount.base_yaw)
+        base = world.add_frame(pos=list(mount.base_pos), quat=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+        base.attach_body(arm_spec.worldbody.first_body(), prefix, "")
+        flange = scene.site(arm_blueprint.flange_site)
+        adapter = scene.body(arm_blueprint.links[-1]).add_frame(pos=list(flange.pos), quat=list(HAND_ADAPTER_QUAT))
+        adapter.attach_body(hand_spec.body("wrist"), prefix, "")
+        mount_blueprint = MountBlueprint("arm", f"{prefix}wrist", arm=arm_blueprint)
+    return hand_blueprint.prefixed(prefix), mount_blueprint

@@ -1,0 +1,481 @@
+"""The simulation core: MjData, substeps, divergence detection, named accessors per entity.
+
+Tasks never index ``MjData`` themselves; they ask this core for an entity's IMU window,
+closure and effort, poses, contacts and wrist wrench. Entities are the scene's mounted
+hands (``"hand"`` in single-hand scenes, ``"left"`` / ``"right"`` in two-arm ones) and its
+objects (``"object"``); every accessor takes the one it means, and ``None`` names the only
+one of its kind (a ValueError in a scene with several).
+
+One compiled model is cached per set of object types, and per-episode physical properties
+(object masses and frictions) are written into the cached model at every reset, so an
+episode depends only on its reset arguments.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from typing import Protocol
+
+import mujoco
+import numpy as np
+
+from softgrasp_gym.models.hands.base import HandHandles
+from softgrasp_gym.models.scene import SINGLE_OBJECT, Manipulator, SceneBlueprint, SceneSpec, compose_scene
+from softgrasp_gym.sensors.imu import IMUGlove
+from softgrasp_gym.sensors.noise import IMUNoiseSpec
+from softgrasp_gym.sim.mounts import ArmWrist, FloatingWrist, make_wrist
+
+
+class PhysicsError(RuntimeError):
+    """The simulation diverged (non-finite state or a MuJoCo instability warning)."""
+
+
+class Perturbation(Protocol):
+    """Something that pushes on the simulation every control period (slip vibration, pulls).
+
+    ``apply`` is called before each control period's substeps, after the applied forces
+    have been cleared, and adds to ``sim.data.xfrc_applied`` / ``sim.data.qfrc_applied``.
+    """
+
+    def apply(self, sim: GraspSimulation) -> None: ...
+
+
+TETHER_SLACK_OFF = 10.0  # m: a tether this long never pulls
+# No physical event in a hand-scale scene moves the object this fast (a 0.5 m fall reaches
+# 3.1 m/s): beyond it the contact solver has ejected the object, a numerical failure.
+MAX_OBJECT_SPEED = 5.0  # m/s
+SETTLE_TIME = 0.3  # s of physics at reset, hands held still, before the episode starts
+MAX_OBJECT_SPIN = 80.0  # rad/s
+
+
+@dataclasses.dataclass(frozen=True)
+class ObjectPlacement:
+    """Where and what an object is at the start of an episode."""
+
+    kind: str  # object type, a key of OBJECTS
+    mass: float  # kg, total
+    friction: float  # sliding friction of its surface
+    xy: tuple[float, float] = (0.0, 0.0)  # m, base centre on the table
+    yaw: float = 0.0  # rad
+
+
+@dataclasses.dataclass
+class _Hand:
+    handles: HandHandles
+    wrist: FloatingWrist | ArmWrist
+    max_force: float
+    wrench_adr: int
+
+
+@dataclasses.dataclass
+class _Object:
+    kind: str
+    body: int
+    geoms: np.ndarray
+    is_geom: np.ndarray
+    base_mass: float
+    base_inertia: np.ndarray
+    dof: int
+    qpos_adr: int
+    tether: int
+
+
+@dataclasses.dataclass
+class _Compiled:
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    blueprint: SceneBlueprint
+    hands: dict[str, _Hand]
+    objects: dict[str, _Object]
+    table_geom: int
+    is_hand_geom: np.ndarray  # geom of any hand
+    is_object_geom: np.ndarray  # geom of any object
+
+
+def _only(entities: Mapping, name: str | None, kind: str):
+    if name is None:
+        if len(entities) != 1:
+            raise ValueError(f"the scene has {len(entities)} {kind}s {sorted(entities)}: name one")
+        return next(iter(entities.values()))
+    try:
+        return entities[name]
+    except KeyError:
+        raise ValueError(f"unknown {kind} {name!r}; the scene has {sorted(entities)}") from None
+
+
+def _compile(manipulators, object_types: tuple[str, ...], layout: str, scene: SceneSpec) -> _Compiled:
+    names = [SINGLE_OBJECT] + [f"object{i}" for i in range(1, len(object_types))]
+    spec, blueprint = compose_scene(manipulators, dict(zip(names, object_types)), layout, scene)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    hands = {}
+    for name, mb in blueprint.manipulators.items():
+        handles = mb.hand.bind(model)
+        hands[name] = _Hand(
+            handles=handles,
+            wrist=make_wrist(model, mb.mount),
+            max_force=float(model.actuator_forcerange[handles.actuator_id, 1]),
+            wrench_adr=int(model.sensor(mb.wrench_sensors[0]).adr[0]),
+        )
+    objects = {}
+    for name, ob in blueprint.objects.items():
+        body = model.body(ob.body).id
+        geoms = np.array([model.geom(g).id for g in ob.geoms])
+        objects[name] = _Object(
+            kind=blueprint.object_types[name],
+            body=body,
+            geoms=geoms,
+            is_geom=np.isin(np.arange(model.ngeom), geoms),
+            base_mass=float(model.body_mass[body]),
+            base_inertia=model.body_inertia[body].copy(),
+            dof=int(model.jnt_dofadr[model.body_jntadr[body]]),
+            qpos_adr=int(model.jnt_qposadr[model.body_jntadr[body]]),
+            tether=model.tendon(blueprint.tethers[name]).id,
+        )
+    return _Compiled(
+        model=model,
+        data=data,
+        blueprint=blueprint,
+        hands=hands,
+        objects=objects,
+        table_geom=model.geom(blueprint.table_geom).id,
+        is_hand_geom=np.logical_or.reduce([h.handles.geom_to_part >= 0 for h in hands.values()]),
+        is_object_geom=np.logical_or.reduce([o.is_geom for o in objects.values()]),
+    )
+
+
+class GraspSimulation:
+    """Mounted hands, a table and objects, each hand sampled by an IMU glove at 70 Hz.
+
+    Args:
+        manipulators: the scene's mounted hands (entity name, hand builder, mount).
+        imu_layout: glove layout every hand wears.
+        scene: simulation-wide settings.
+        noise: IMU noise configuration, or ``None`` for noise-free readings.
+        imu_window: samples kept in each glove's observation window.
+    """
+
+    def __init__(
+        self,
+        manipulators: Sequence[Manipulator],
+        imu_layout: str,
+        scene: SceneSpec,
+        noise: IMUNoiseSpec | None,
+        imu_window: int,
+    ) -> None:
+        self.manipulators = tuple(manipulators)
+        self.imu_layout = imu_layout
+        self.scene = scene
+        self.noise = noise
+        self.imu_window = imu_window
+        self.control_dt = scene.timestep * scene.n_substeps
+        self._cache: dict[tuple[str, ...], _Compiled] = {}
+        self._current: _Compiled | None = None
+        self.gloves: dict[str, IMUGlove] = {}
+        self.n_samples = 0
+        self.perturbations: list[Perturbation] = []
+        self._contacts: dict[tuple[str | None, str | None], tuple[np.ndarray, bool]] = {}
+
+    # -- episode management -------------------------------------------------------------
+    def compiled(self, object_types: str | Sequence[str]) -> _Compiled:
+        """The compiled scene holding these object types (one type: the single object)."""
+        key = (object_types,) if isinstance(object_types, str) else tuple(object_types)
+        if key not in self._cache:
+            self._cache[key] = _compile(self.manipulators, key, self.imu_layout, self.scene)
+        return self._cache[key]
+
+    def reset(
+        self,
+        rng: np.random.Generator,
+        objects: Sequence[ObjectPlacement],
+        wrists: Mapping[str, tuple[np.ndarray, np.ndarray]],
+    ) -> None:
+        """Place the objects and the wrists, let everything settle, sample the gloves once.
+
+        Args:
+            rng: the episode's generator (glove noise).
+            objects: one placement per object, in the scene's object order.
+            wrists: hand name -> wrist (position, quaternion wxyz) in the world.
+        """
+        c = self.compiled([o.kind for o in objects])
+        if set(wrists) != set(c.hands):
+            raise ValueError(f"wrist poses given for {sorted(wrists)}, the scene's hands are {sorted(c.hands)}")
+        self._current = c
+        m, d = c.model, c.data
+        for obj, placement in zip(c.objects.values(), objects):
+            m.body_mass[obj.body] = placement.mass
+            m.body_inertia[obj.body] = obj.base_inertia * (placement.mass / obj.base_mass)
+            m.geom_friction[obj.geoms, 0] = placement.friction
+            m.tendon_range[obj.tether] = [0.0, TETHER_SLACK_OFF]
+            m.tendon_rgba[obj.tether, 3] = 0.0
+        for hand in c.hands.values():
+            m.actuator_forcerange[hand.handles.actuator_id, 1] = hand.max_force
+        mujoco.mj_resetData(m, d)
+        for obj, placement in zip(c.objects.values(), objects):
+            adr, yaw = obj.qpos_adr, placement.yaw
+            d.qpos[adr : adr + 3] = [placement.xy[0], placement.xy[1], 0.0]
+            d.qpos[adr + 3 : adr + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+        for name, hand in c.hands.items():
+            pos, quat = wrists[name]
+            d.qpos[hand.handles.qpos_adr] = m.qpos_spring[hand.handles.qpos_adr]
+            hand.wrist.place(m, d, np.asarray(pos, dtype=float), np.asarray(quat, dtype=float))
+        # let the fingers and the objects settle under gravity before the first sample
+        mujoco.mj_step(m, d, nstep=round(SETTLE_TIME / m.opt.timestep))
+        d.time = 0.0
+        mujoco.mj_forward(m, d)
+        self._contacts = {}
+        self.gloves = {}
+        for name, mb in c.blueprint.manipulators.items():
+            glove = IMUGlove(m, mb.imu_sites, self.noise, self.imu_window, self.control_dt)
+            glove.reset(d, rng)
+            self.gloves[name] = glove
+        self.n_samples = 0
+        self.perturbations = []
+
+    def step(self, closure_command: float | Mapping[str, float]) -> None:
+        """Advance one control period (one IMU sample); raise PhysicsError on divergence.
+
+        ``closure_command`` is the closure reference in [0, 1] of the only hand, or a
+        mapping hand name -> reference.
+        """
+        c = self._require()
+        commands = closure_command if isinstance(closure_command, Mapping) else {None: closure_command}
+        for name, value in commands.items():
+            c.data.ctrl[self._hand(name).handles.actuator_id] = value
+        c.data.xfrc_applied[:] = 0.0
+        c.data.qfrc_applied[:] = 0.0
+        for perturbation in self.perturbations:
+            perturbation.apply(self)
+        for hand in c.hands.values():
+            hand.wrist.update(c.model, c.data, self.control_dt)
+        mujoco.mj_step(c.model, c.data, nstep=self.scene.n_substeps)
+        self._contacts = {}
+        warnings = c.data.warning
+        if (
+            warnings[mujoco.mjtWarning.mjWARN_BADQACC].number
+            or not np.isfinite(c.data.qpos).all()
+            or not np.isfinite(c.data.qvel).all()
+        ):
+            raise PhysicsError(
+                f"simulation diverged at t={c.data.time:.4f} s "
+                f"(bad qacc warnings: {warnings[mujoco.mjtWarning.mjWARN_BADQACC].number})"
+            )
+        for name, obj in c.objects.items():
+            velocity = c.data.qvel[obj.dof : obj.dof + 6]
+            speed, spin = float(np.linalg.norm(velocity[:3])), float(np.linalg.norm(velocity[3:]))
+            if speed > MAX_OBJECT_SPEED or spin > MAX_OBJECT_SPIN:
+                raise PhysicsError(
+                    f"{name} ejected at t={c.data.time:.4f} s ({speed:.1f} m/s, {spin:.0f} rad/s): "
+                    "contact solver instability"
+                )
+        for glove in self.gloves.values():
+            glove.sample(c.data)
+        self.n_samples += 1
+
+    def _require(self) -> _Compiled:
+        if self._current is None:
+            raise RuntimeError("call reset() before stepping the simulation")
+        return self._current
+
+    def _hand(self, name: str | None) -> _Hand:
+        return _only(self._require().hands, name, "hand")
+
+    def _object(self, name: str | None) -> _Object:
+        return _only(self._require().objects, name, "object")
+
+    # -- scene ----------------------------------------------------------------------------
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self._require().model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self._require().data
+
+    @property
+    def blueprint(self) -> SceneBlueprint:
+        return self._require().blueprint
+
+    @property
+    def hand_names(self) -> tuple[str, ...]:
+        return tuple(m.name for m in self.manipulators)
+
+    @property
+    def object_name(self) -> str:
+        """Type of the only object of the current episode (e.g. ``"cylinder_rough"``)."""
+        return self._object(None).kind
+
+    @property
+    def object_names(self) -> tuple[str, ...]:
+        """Entity names of the current episode's objects."""
+        return tuple(self._require().objects)
+
+    def object_type(self, obj: str | None = None) -> str:
+        return self._object(obj).kind
+
+    def object_body(self, obj: str | None = None) -> int:
+        return self._object(obj).body
+
+    def object_geoms(self, obj: str | None = None) -> np.ndarray:
+        return self._object(obj).geoms.copy()
+
+    @property
+    def time(self) -> float:
+        """Exact time of the latest IMU sample (s)."""
+        return self.n_samples * self.control_dt - (self.scene.timestep if self.n_samples else 0.0)
+
+    def geom_masks(self) -> tuple[np.ndarray, np.ndarray]:
+        """Boolean masks over geoms: belongs to any hand, belongs to any object."""
+        c = self._require()
+        return c.is_hand_geom, c.is_object_geom
+
+    # -- hands ----------------------------------------------------------------------------
+    @property
+    def glove(self) -> IMUGlove:
+        """The only hand's glove (``gloves[name]`` in a scene with several)."""
+        return _only(self.gloves, None, "hand")
+
+    def closure(self, hand: str | None = None) -> float:
+        return self._hand(hand).handles.closure(self.data)
+
+    def effort(self, hand: str | None = None) -> float:
+        return self._hand(hand).handles.effort(self.data)
+
+    def hand_dofs(self, hand: str | None = None) -> np.ndarray:
+        """Dof addresses of a hand's compliant joints."""
+        return np.asarray(self._hand(hand).handles.dof_adr, dtype=np.int64).copy()
+
+    def max_force(self, hand: str | None = None) -> float:
+        """The closure actuator's nominal force limit (N or the pressure equivalent)."""
+        return self._hand(hand).max_force
+
+    def set_effort_limit(self, fraction: float, hand: str | None = None) -> None:
+        """Scale the closure actuator's force limit for this episode (1 = nominal)."""
+        h = self._hand(hand)
+        self.model.actuator_forcerange[h.handles.actuator_id, 1] = h.max_force * fraction
+
+    def effort_limit(self, hand: str | None = None) -> float:
+        """The closure actuator's current force limit as a fraction of nominal."""
+        h = self._hand(hand)
+        return float(self.model.actuator_forcerange[h.handles.actuator_id, 1] / h.max_force)
+
+    def closure_command(self, hand: str | None = None) -> float:
+        """The closure reference currently sent to the hand, in [0, 1]."""
+        return float(self.data.ctrl[self._hand(hand).handles.actuator_id])
+
+    def wrist_target(self, hand: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        return self._hand(hand).wrist.target(self.data)
+
+    def set_wrist_target(self, pos: np.ndarray, quat: np.ndarray, hand: str | None = None) -> None:
+        self._hand(hand).wrist.set_target(self.data, pos, quat)
+
+    def wrist_pose(self, hand: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        body = self._hand(hand).wrist.body
+        return self.data.xpos[body].copy(), self.data.xquat[body].copy()
+
+    def wrist_wrench(self, hand: str | None = None) -> np.ndarray:
+        """Force (N) and torque (N m) the mount exerts on the hand, palm frame, ``(6,)``."""
+        adr = self._hand(hand).wrench_adr
+        return self.data.sensordata[adr : adr + 6].copy()
+
+    def arm(self, hand: str | None = None) -> ArmWrist:
+        """The arm carrying a hand, for joint-level access (ValueError on a floating wrist)."""
+        wrist = self._hand(hand).wrist
+        if not isinstance(wrist, ArmWrist):
+            raise ValueError(f"hand {hand or self.hand_names[0]!r} is on a floating mount, not an arm")
+        return wrist
+
+    def palm_frame(self, hand: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Palm centre position and rotation matrix (columns: hand x, y, z) in world."""
+        site = self._hand(hand).handles.palm_site_id
+        return self.data.site_xpos[site].copy(), self.data.site_xmat[site].reshape(3, 3).copy()
+
+    # -- objects --------------------------------------------------------------------------
+    def object_pose(self, obj: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        body = self._object(obj).body
+        return self.data.xpos[body].copy(), self.data.xquat[body].copy()
+
+    def object_com_height(self, obj: str | None = None) -> float:
+        """Height of the object's centre of mass above the table top (m)."""
+        return float(self.data.xipos[self._object(obj).body, 2])
+
+    def object_com_motion(self, obj: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Object centre of mass position and linear velocity (world frame)."""
+        body = self._object(obj).body
+        velocity = np.empty(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, body, velocity, 0)
+        return self.data.xipos[body].copy(), velocity[3:]
+
+    def object_mass(self, obj: str | None = None) -> float:
+        return float(self.model.body_mass[self._object(obj).body])
+
+    def apply_object_force(self, force: np.ndarray, obj: str | None = None) -> None:
+        """Add a world-frame force (N) at the object's centre of mass for this period."""
+        self.data.xfrc_applied[self._object(obj).body, :3] += force
+
+    def set_tether(self, length: float | None, obj: str | None = None) -> None:
+        """Tie the object's base to the table by a wire of ``length`` m (None: untied)."""
+        tether = self._object(obj).tether
+        self.model.tendon_range[tether, 1] = TETHER_SLACK_OFF if length is None else length
+        self.model.tendon_rgba[tether, 3] = 0.0 if length is None else 1.0  # drawn only when tied
+
+    # -- hand-object relations ------------------------------------------------------------
+    def object_com_in_palm(self, hand: str | None = None, obj: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Object centre of mass (m) and orientation (rotation matrix) in the palm frame."""
+        body = self._object(obj).body
+        palm, rot = self.palm_frame(hand)
+        com = self.data.xipos[body]
+        obj_rot = self.data.xmat[body].reshape(3, 3)
+        return rot.T @ (com - palm), rot.T @ obj_rot
+
+    def object_in_palm(self, hand: str | None = None, obj: str | None = None) -> np.ndarray:
+        """Object origin in the palm frame (m): the hand-relative position used for slips."""
+        pos, _ = self.object_pose(obj)
+        palm, rot = self.palm_frame(hand)
+        return rot.T @ (pos - palm)
+
+    def hand_normal_force(self, hand: str | None = None, obj: str | None = None) -> float:
+        """Total normal force (N) of all contacts between a hand and an object (``mj_contactForce``)."""
+        h, o = self._hand(hand), self._object(obj)
+        d = self.data
+        ncon = d.ncon
+        if ncon == 0:
+            return 0.0
+        geoms = d.contact.geom[:ncon]
+        is_obj = o.is_geom[geoms]
+        part = h.handles.geom_to_part[geoms]
+        other_part = np.where(is_obj[:, 0], part[:, 1], part[:, 0])
+        wrench = np.empty(6)
+        total = 0.0
+        for i in np.flatnonzero(is_obj.any(axis=1) & (other_part >= 0)):
+            mujoco.mj_contactForce(self.model, d, int(i), wrench)
+            total += wrench[0]
+        return float(total)
+
+    def contacts(self, hand: str | None = None, obj: str | None = None) -> tuple[np.ndarray, bool]:
+        """Which parts of a hand (fingers..., palm) touch an object, and does it touch the table.
+
+        Computed once per physics state and cached until the next step or reset.
+        """
+        key = (hand, obj)
+        if key not in self._contacts:
+            self._contacts[key] = self._compute_contacts(self._hand(hand).handles, self._object(obj))
+        touching, on_table = self._contacts[key]
+        return touching.copy(), on_table
+
+    def _compute_contacts(self, handles: HandHandles, obj: _Object) -> tuple[np.ndarray, bool]:
+        d = self.data
+        touching = np.zeros(len(handles.contact_parts), dtype=bool)
+        ncon = d.ncon
+        if ncon == 0:
+            return touching, False
+        geoms = d.contact.geom[:ncon]
+        is_obj = obj.is_geom[geoms]
+        part = handles.geom_to_part[geoms]
+        other = np.where(is_obj[:, 0], geoms[:, 1], geoms[:, 0])
+        other_part = np.where(is_obj[:, 0], part[:, 1], part[:, 0])
+        involved = is_obj.any(axis=1)
+        touching[other_part[involved & (other_part >= 0)]] = True
+        on_table = bool((involved & (other == self._require().table_geom)).any())
+        return touching, on_table

@@ -1,0 +1,142 @@
+"""Runtime side of the mounts: place a wrist at reset, follow a wrist-pose target.
+
+Both mounts give tasks the same interface, a wrist-pose target (``set_target``) that the
+physics follows as a Cartesian impedance:
+
+* :class:`FloatingWrist`: the target is the mocap body the wrist is welded to; the weld's
+  soft constraint does the rest inside ``mj_step``.
+* :class:`ArmWrist`: once per control step (70 Hz), damped-least-squares IK turns the
+  target into joint references ``q_ref = q + J^+ e`` (``e`` the wrist's pose error) and a
+  velocity feed-forward ``qdot_ref = J^+ v`` (``v`` the target's twist), which the joint
+  impedance actuators track inside ``mj_step`` with gravity compensation.
+
+The IK lives here, beside the floating weld, because it is the arm's Cartesian impedance:
+labels, scenarios and tasks read one wrist target and one wrist pose whatever the mount.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from softgrasp_gym.models.mounts import MountBlueprint
+from softgrasp_gym.sim.ik import DifferentialIK, IKSettings, pose_error, quat_rate
+
+PLACE_TOLERANCE = (1e-4, 1e-3)  # m, rad: a placement the IK cannot reach closer is an error
+PLACE_ITERATIONS = 300
+
+
+class FloatingWrist:
+    """A free wrist welded to a mocap target."""
+
+    def __init__(self, model: mujoco.MjModel, blueprint: MountBlueprint) -> None:
+        body = model.body(blueprint.wrist_body)
+        self.body = body.id
+        self.qpos_adr = int(model.jnt_qposadr[body.jntadr[0]])
+        self.mocap = int(model.body_mocapid[model.body(blueprint.target_body).id])
+
+    def place(self, model: mujoco.MjModel, data: mujoco.MjData, pos: np.ndarray, quat: np.ndarray) -> None:
+        """Put the wrist and its target at a pose (qpos only; the caller runs the physics)."""
+        data.qpos[self.qpos_adr : self.qpos_adr + 3] = pos
+        data.qpos[self.qpos_adr + 3 : self.qpos_adr + 7] = quat
+        self.set_target(data, pos, quat)
+
+    def target(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        return data.mocap_pos[self.mocap].copy(), data.mocap_quat[self.mocap].copy()
+
+    def set_target(self, data: mujoco.MjData, pos: np.ndarray, quat: np.ndarray) -> None:
+        data.mocap_pos[self.mocap] = pos
+        data.mocap_quat[self.mocap] = quat
+
+    def update(self, model: mujoco.MjModel, data: mujoco.MjData, dt: float) -> None:
+        """Nothing to do: the weld follows the mocap target inside ``mj_step``."""
+
+
+class ArmWrist:
+    """A wrist on an arm's flange, driven through differential IK and joint impedance."""
+
+    def __init__(self, model: mujoco.MjModel, blueprint: MountBlueprint, settings: IKSettings | None = None) -> None:
+        arm = blueprint.arm
+        joints = [model.joint(name) for name in arm.joints]
+        self.qpos_adr = np.array([int(j.qposadr[0]) for j in joints])
+        self.dof_adr = np.array([int(j.dofadr[0]) for j in joints])
+        self.position_actuators = np.array([model.actuator(n).id for n in arm.position_actuators])
+        self.velocity_actuators = np.array([model.actuator(n).id for n in arm.velocity_actuators])
+        self.max_velocity = np.asarray(arm.max_velocity)
+        self.ranges = np.array([j.range for j in joints], dtype=np.float64)
+        self.body = model.body(blueprint.wrist_body).id
+        self.ik = DifferentialIK(model, self.body, self.dof_adr, self.ranges, np.asarray(arm.home), settings)
+        self._target = (np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+        self._previous = self._target
+
+    # -- reset ----------------------------------------------------------------------------
+    def place(self, model: mujoco.MjModel, data: mujoco.MjData, pos: np.ndarray, quat: np.ndarray) -> None:
+        """Solve the IK for a wrist pose from the home posture and hold it there.
+
+        Raises:
+            ValueError: if the pose is out of the arm's reach (closer than 0.1 mm / 1 mrad
+                cannot be reached within the joint ranges).
+        """
+        q = self.ik.home.copy()
+        error = np.full(6, np.inf)
+        for _ in range(PLACE_ITERATIONS):
+            data.qpos[self.qpos_adr] = q
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
+            error = pose_error(data.xpos[self.body], data.xquat[self.body], pos, quat)
+            if np.linalg.norm(error[:3]) < PLACE_TOLERANCE[0] and np.linalg.norm(error[3:]) < PLACE_TOLERANCE[1]:
+                break
+            dq, _ = self.ik.step(q, self.ik.jacobian(data), error)
+            q = self.ik.clip(q + dq)
+        else:
+            raise ValueError(
+                f"wrist pose {np.round(pos, 4).tolist()} {np.round(quat, 4).tolist()} is out of the arm's "
+                f"reach (IK error {np.linalg.norm(error[:3]) * 1000:.1f} mm, "
+                f"{np.degrees(np.linalg.norm(error[3:])):.2f} deg)"
+            )
+        data.qpos[self.qpos_adr] = q
+        data.qvel[self.dof_adr] = 0.0
+        self.set_joint_reference(data, q, np.zeros_like(q))
+        self._target = self._previous = (np.asarray(pos, dtype=float).copy(), np.asarray(quat, dtype=float).copy())
+
+    # -- wrist-pose interface ---------------------------------------------------------------
+    def target(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        return self._target[0].copy(), self._target[1].copy()
+
+    def set_target(self, data: mujoco.MjData, pos: np.ndarray, quat: np.ndarray) -> None:
+        self._target = (np.asarray(pos, dtype=float).copy(), np.asarray(quat, dtype=float).copy())
+
+    def update(self, model: mujoco.MjModel, data: mujoco.MjData, dt: float) -> None:
+        """Joint references for the current target; call once per control step, before stepping."""
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        q = data.qpos[self.qpos_adr]
+        pos, quat = self._target
+        jac = self.ik.jacobian(data)
+        error = pose_error(data.xpos[self.body], data.xquat[self.body], pos, quat)
+        dq, pinv = self.ik.step(q, jac, error)
+        twist = np.concatenate([(pos - self._previous[0]) / dt, quat_rate(quat, self._previous[1], dt)])
+        qdot = pinv @ twist
+        excess = float(np.max(np.abs(qdot) / self.max_velocity))
+        if excess > 1.0:
+            qdot /= excess
+        self._previous = (pos, quat)
+        self.set_joint_reference(data, self.ik.clip(q + dq), qdot)
+
+    # -- joint interface --------------------------------------------------------------------
+    def joint_state(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (rad) and speeds (rad/s), base to tip."""
+        return data.qpos[self.qpos_adr].copy(), data.qvel[self.dof_adr].copy()
+
+    def set_joint_reference(self, data: mujoco.MjData, q: np.ndarray, qdot: np.ndarray) -> None:
+        """Command the joint impedance directly (``q`` clipped inside the joint ranges)."""
+        data.ctrl[self.position_actuators] = self.ik.clip(np.asarray(q, dtype=float))
+        data.ctrl[self.velocity_actuators] = qdot
+
+    def joint_reference(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        return data.ctrl[self.position_actuators].copy(), data.ctrl[self.velocity_actuators].copy()
+
+
+def make_wrist(model: mujoco.MjModel, blueprint: MountBlueprint) -> FloatingWrist | ArmWrist:
+    """The runtime controller of a built mount."""
+    return FloatingWrist(model, blueprint) if blueprint.kind == "floating" else ArmWrist(model, blueprint)
