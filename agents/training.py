@@ -28,6 +28,7 @@ from typing import Any, Callable
 import gymnasium as gym
 
 from softgrasp_gym.agents.hyperparams import load_hyperparams
+from softgrasp_gym.io import atomic_path, atomic_write_text
 
 EVAL_SEED_OFFSET = 10_000
 EVAL_EPISODES = 5
@@ -97,9 +98,7 @@ def versions() -> dict[str, str]:
 
 
 def _write_json(path: pathlib.Path, data: dict[str, Any]) -> None:
-    from softgrasp_gym.leaderboard import write_atomic
-
-    write_atomic(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
+    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
 
 
 def train(
@@ -190,7 +189,8 @@ def train(
     start = time.perf_counter()
     model.learn(total_timesteps=budget, callback=callbacks, progress_bar=progress_bar)
     seconds = time.perf_counter() - start
-    model.save(out / "model.zip")
+    with atomic_path(out / "model.zip") as tmp:
+        model.save(tmp)
     venv.close()
     eval_env.close()
     _write_json(out / "run.json", {**record, "status": "done", "train_seconds": seconds, "steps_per_second": budget / seconds})

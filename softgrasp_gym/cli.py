@@ -7,10 +7,11 @@ import json
 import pathlib
 import sys
 
+from softgrasp_gym import render as render_cli
+from softgrasp_gym.arguments import json_object, positive_int, seed
 from softgrasp_gym.datasets import cli as dataset_cli
-from softgrasp_gym.arguments import json_object, non_negative_int, positive_int
+from softgrasp_gym.io import OutputError, check_writable
 from softgrasp_gym.models.hands import HANDS
-from softgrasp_gym.models.objects import OBJECTS
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -18,14 +19,10 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="scripted grasp on every eigen-object and handle")
     demo.add_argument("--hand", default="softhand", choices=sorted(HANDS))
-    demo.add_argument("--seed", type=non_negative_int, default=0, help="root seed of the trials")
+    demo.add_argument("--seed", type=seed, default=0, help="root seed of the trials, in [0, 2**32)")
     demo.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out"), help="figure folder")
     demo.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    render = sub.add_parser("render", help="PNG of the scripted grasp of one object, held")
-    render.add_argument("--hand", default="softhand", choices=sorted(HANDS))
-    render.add_argument("--object", default="cylinder_rough", choices=sorted(OBJECTS))
-    render.add_argument("--seed", type=non_negative_int, default=0)
-    render.add_argument("--out", type=pathlib.Path, required=True, help="PNG path")
+    render_cli.add_parser(sub)
     dataset_cli.add_parser(sub)
     # parsed by softgrasp_gym.predictor.cli, imported only when run (it needs torch)
     predictor = sub.add_parser(
@@ -42,7 +39,7 @@ def _add_agent_parsers(sub) -> None:
     train = sub.add_parser("train", help="train an SB3 agent (hyper-parameters from agents/hyperparams/<algo>.yml)")
     train.add_argument("--algo", required=True, choices=("ppo", "sac"))
     train.add_argument("--env", required=True, help="env id, e.g. softgrasp/SlipHold-v0")
-    train.add_argument("--seed", type=non_negative_int, default=0)
+    train.add_argument("--seed", type=seed, default=0, help="in [0, 2**32)")
     train.add_argument("--timesteps", type=positive_int, default=None, help="default: the hyper-parameters' n_timesteps")
     train.add_argument("--out", type=pathlib.Path, required=True, help="run directory (model.zip, run.json, ...)")
     train.add_argument("--predictor-observation", nargs="?", const="default", default=None, metavar="PREDICTOR",
@@ -56,7 +53,7 @@ def _add_agent_parsers(sub) -> None:
                           help="random | no_reaction | max_grip | predictor_trigger | PATH.zip (trusted files only)")
     evaluate.add_argument("--env", required=True)
     evaluate.add_argument("--episodes", type=positive_int, default=20)
-    evaluate.add_argument("--seed", type=non_negative_int, default=0, help="root of the episode seeds")
+    evaluate.add_argument("--seed", type=seed, default=0, help="root of the episode seeds, in [0, 2**32)")
     evaluate.add_argument("--env-options", type=json_object, default={})
     evaluate.add_argument("--predictor", default=None, help="predictor of predictor_trigger (name or directory)")
     evaluate.add_argument("--out", type=pathlib.Path, default=None, help="also write the results as JSON")
@@ -85,8 +82,11 @@ def _predictor_name(value: str | None) -> str | None:
 
 
 def _run_agents(args) -> int:
+    """Run ``train``, ``evaluate`` or ``leaderboard``; outputs are checked before any work."""
     if args.command == "train":
         from softgrasp_gym.agents.training import train
+
+        check_writable(args.out, directory=True)
 
         train(args.algo, args.env, args.seed, args.out, timesteps=args.timesteps,
               predictor=_predictor_name(args.predictor_observation), env_options=args.env_options,
@@ -96,16 +96,20 @@ def _run_agents(args) -> int:
     elif args.command == "evaluate":
         from softgrasp_gym.agents.evaluation import evaluate
 
+        if args.out is not None:
+            check_writable(args.out)
         result = evaluate(args.policy, args.env, args.episodes, args.seed, args.env_options, args.predictor)
         for name, value in result["metrics"].items():
             print(f"{name:>13}: {value:.3f}")
         print(f"   episodes/s: {result['episodes_per_second']:.2f}")
         if args.out is not None:
-            from softgrasp_gym.leaderboard import write_atomic
+            from softgrasp_gym.io import atomic_write_text
 
-            write_atomic(args.out, json.dumps(result, indent=2) + "\n")
+            atomic_write_text(args.out, json.dumps(result, indent=2) + "\n")
     elif args.leaderboard_command == "run":
         from softgrasp_gym.leaderboard import run_entry
+
+        check_writable(args.root / "results" / args.task / f"{args.entry}.json")
 
         print(run_entry(args.task, args.entry, args.policy, root=args.root, group=args.group,
                         predictor=args.predictor, episodes=args.episodes))
@@ -121,11 +125,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "demo":
         from softgrasp_gym.demo import run_demo
 
-        run_demo(args.hand, args.seed, args.out, progress=not args.no_progress)
+        try:
+            run_demo(args.hand, args.seed, args.out, progress=not args.no_progress)
+        except OutputError as error:
+            print(f"softgrasp demo: error: {error}", file=sys.stderr)
+            return 2
     elif args.command == "render":
-        from softgrasp_gym.demo import render_grasp
-
-        print(render_grasp(args.hand, args.object, args.out, args.seed))
+        return render_cli.run(args, _parser())
     elif args.command == "dataset":
         return dataset_cli.run(args, _parser())
     elif args.command == "predictor":

@@ -14,6 +14,7 @@ import numpy as np
 
 from softgrasp_gym.controllers.scripted import ScriptedGrasp, grasp_for
 from softgrasp_gym.tasks.grasp_lift import LIFT_TARGET
+from softgrasp_gym.io import atomic_path, check_writable
 from softgrasp_gym.models.objects import OBJECT_GROUPS
 
 DEMO_OBJECTS = OBJECT_GROUPS["eigen"] + OBJECT_GROUPS["handles"]
@@ -80,8 +81,8 @@ def render_grasp(hand: str, object_name: str, path: pathlib.Path, seed: int = 0)
         obs, *_ = env.step(policy(obs))
     frame = env.render()
     env.close()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    plt.imsave(path, frame)
+    with atomic_path(path) as tmp:
+        plt.imsave(tmp, frame)
     return path
 
 
@@ -117,15 +118,20 @@ def plot_streams(success: Trial | None, failure: Trial | None, path: pathlib.Pat
         axes[1, col].set_xlabel("time (s)")
     fig.suptitle("IMU glove streams, one line per IMU (70 Hz)")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
 
 
 def run_demo(hand: str, seed: int, out: pathlib.Path, progress: bool = True) -> list[Trial]:
-    """Run every demo object, print the table, write the IMU figure."""
+    """Run every demo object, print the table, write the IMU figure.
+
+    Raises:
+        OutputError: the figure cannot be written in ``out`` (checked before the trials).
+    """
     from tqdm import tqdm
 
+    figure = check_writable(out / "demo_imu_streams.png")
     seeds = np.random.SeedSequence(seed).generate_state(len(DEMO_OBJECTS))
     trials = [
         run_trial(name, hand, int(s))
@@ -134,7 +140,6 @@ def run_demo(hand: str, seed: int, out: pathlib.Path, progress: bool = True) -> 
     print(format_table(trials))
     success = next((t for t in trials if t.held), None)
     failure = next((t for t in trials if not t.held), None)
-    figure = out / "demo_imu_streams.png"
     plot_streams(success, failure, figure)
     print(f"held {sum(t.held for t in trials)}/{len(trials)}; IMU figure written to {figure}")
     return trials

@@ -34,9 +34,9 @@ from softgrasp_gym.datasets.protocols import trial_spec
 from softgrasp_gym.datasets.segment import segment, sequences, stratified_split
 from softgrasp_gym.datasets.storage import ARRAYS, CHANNELS, SCHEMA_VERSION, TRIAL_ATTRS, load_dataset
 from softgrasp_gym.datasets.trial import TrialRecord
-from softgrasp_gym.envs.core import PhysicsError
 from softgrasp_gym.models.objects import OBJECT_GROUPS
 from softgrasp_gym.physics.labels import CLASSES_3, TrialLabels
+from softgrasp_gym.sim import PhysicsError
 
 DATA = pathlib.Path(__file__).parent / "data"
 SAMPLES = {name: DATA / f"sample_{name}.h5" for name in ("averta2021", "arapi2020")}

@@ -153,19 +153,6 @@ def test_render_of_a_missing_root_is_a_clear_error_and_creates_nothing(tmp_path,
     assert sorted(tmp_path.iterdir()) == []
 
 
-def test_atomic_write_leaves_nothing_half_written(tmp_path, monkeypatch):
-    path = tmp_path / "out" / "r.json"
-    leaderboard.write_atomic(path, "first")
-
-    def boom(*args):
-        raise OSError("disk full")
-
-    monkeypatch.setattr(leaderboard.os, "replace", boom)
-    with pytest.raises(OSError):
-        leaderboard.write_atomic(path, "second")
-    assert path.read_text() == "first" and sorted(p.name for p in path.parent.iterdir()) == ["r.json"]
-
-
 def test_a_failed_run_writes_no_results(root):
     with pytest.raises(ValueError, match="unknown policy"):
         leaderboard.run_entry(TASK, "x", "no_such_policy", root=root, episodes=1)

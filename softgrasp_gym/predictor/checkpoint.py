@@ -42,6 +42,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load as st_load
 from safetensors.torch import save as st_save
 
+from softgrasp_gym.io import atomic_write_bytes
 from softgrasp_gym.predictor.networks import GRUPredictor, IMUNet, build_model
 from softgrasp_gym.sensors.imu import LAYOUTS
 
@@ -137,12 +138,6 @@ def check_finite(tensors: dict[str, torch.Tensor], where: str) -> None:
         raise ValueError(f"{where} holds non-finite (NaN or infinite) values in {bad}; refusing it")
 
 
-def _write(path: pathlib.Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
-
-
 def save(
     model: IMUNet, config: dict[str, Any] | None, directory: str | os.PathLike, weights_dtype: str = "float32"
 ) -> dict[str, Any]:
@@ -172,9 +167,9 @@ def save(
     directory = pathlib.Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     data = st_save(tensors, metadata={"format": "pt", "arch": full["arch"], "layout": full["layout"]})
-    _write(directory / WEIGHTS, data)
-    _write(directory / SHA256, f"{_sha256(data)}  {WEIGHTS}\n".encode())
-    _write(directory / CONFIG, (json.dumps(full, indent=2, sort_keys=True) + "\n").encode())
+    atomic_write_bytes(directory / WEIGHTS, data)
+    atomic_write_bytes(directory / SHA256, f"{_sha256(data)}  {WEIGHTS}\n".encode())
+    atomic_write_bytes(directory / CONFIG, (json.dumps(full, indent=2, sort_keys=True) + "\n").encode())
     return full
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from softgrasp_gym.arguments import json_object, non_negative_int, positive_float, positive_int
+from softgrasp_gym.arguments import json_object, positive_float, positive_int, seed
 from softgrasp_gym.datasets.cli import _subparser
 
 
@@ -34,7 +34,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     tr.add_argument("--out", required=True, type=pathlib.Path, help="checkpoint directory (must not exist)")
     tr.add_argument("--delta", type=int, choices=DELTAS, default=None, help="GRU anticipation (s), default 1")
     tr.add_argument("--epochs", type=positive_int, default=None, help="max epochs (default: the paper's 30)")
-    tr.add_argument("--seed", type=non_negative_int, default=0)
+    tr.add_argument("--seed", type=seed, default=0, help="in [0, 2**32)")
     tr.add_argument("--patience", type=positive_int, default=DEFAULT_PATIENCE,
                     help=f"early stopping: epochs without a better validation loss (default {DEFAULT_PATIENCE})")
     tr.add_argument("--no-early-stopping", action="store_true", help="run all epochs (keeps the best weights)")

@@ -36,13 +36,12 @@ from __future__ import annotations
 import json
 import os
 import pathlib
-import shutil
-import tempfile
 from typing import Any
 
 import numpy as np
 import torch
 
+from softgrasp_gym.io import atomic_directory, check_writable
 from softgrasp_gym.predictor import checkpoint
 from softgrasp_gym.predictor.online import OnlinePredictor
 from softgrasp_gym.predictor.train import DEFAULT_SEGMENT_MODE, data_view, file_sha256, select_objects
@@ -108,13 +107,13 @@ def evaluate(
 
     Raises:
         ValueError: a bad checkpoint or dataset, a dataset whose layout does not match the
-            model, nothing to evaluate, objects the model was fine-tuned on, or an existing
-            non-empty ``out``.
+            model, nothing to evaluate, objects the model was fine-tuned on, or an ``out`` that
+            exists and is not an empty folder or cannot be written (all checked before the work).
     """
     from softgrasp_gym.datasets.storage import load_dataset
 
-    out = pathlib.Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    out = check_writable(out, directory=True)
+    if out.exists() and any(out.iterdir()):
         raise ValueError(f"output {out} already exists and is not an empty directory")
     model, config = checkpoint.load(model_dir)
     arch = config["arch"]
@@ -218,9 +217,7 @@ def evaluate(
         result["online"] = online_figures(model, config, [dataset.trial(int(i)) for i in np.unique(view.trial_index[pos])])
     result["paper_reference"] = PAPER["averta2021" if arch == "gru" else "arapi2020"]
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    try:
+    with atomic_directory(out) as tmp:
         (tmp / EVALUATION).write_text(json.dumps(result, indent=2) + "\n")
         conf = result["step"]["confusion"] if arch == "predictor" else result[
             "sequence" if arch == "gru" else "trial"]["confusion"]
@@ -229,13 +226,6 @@ def evaluate(
         if arch == "predictor":
             _plot_histogram(anticipation, tmp / "anticipation.png")
         (tmp / COMPARISON).write_text(comparison_markdown(result))
-        tmp.chmod(0o755)  # mkdtemp makes it private
-        if out.exists():
-            out.rmdir()
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return result
 
 

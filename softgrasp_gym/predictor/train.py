@@ -40,8 +40,6 @@ import hashlib
 import json
 import os
 import pathlib
-import shutil
-import tempfile
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -50,6 +48,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from softgrasp_gym.io import atomic_directory, check_writable
 from softgrasp_gym.predictor import checkpoint
 from softgrasp_gym.predictor.networks import build_model, normalization_from_data
 
@@ -240,7 +239,8 @@ def train(
 
     Raises:
         ValueError: bad arguments, a missing / corrupt dataset, a dataset that does not fit
-            the architecture, or an existing non-empty ``out``. Nothing is written then.
+            the architecture, or an ``out`` that exists and is not an empty folder or cannot be
+            written. Nothing is written then.
     """
     from softgrasp_gym.datasets.storage import load_dataset
 
@@ -275,8 +275,8 @@ def train(
     fixed = sorted(set(hparams) & {"n_imu", "classes", "delta"})
     if fixed:
         raise ValueError(f"hparams may not set {fixed}: they come from the dataset and --delta")
-    out = pathlib.Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    out = check_writable(out, directory=True)
+    if out.exists() and any(out.iterdir()):
         raise ValueError(f"output {out} already exists and is not an empty directory")
 
     data = pathlib.Path(data)
@@ -311,9 +311,7 @@ def train(
     else:
         opt = torch.optim.RMSprop(params, lr=settings["lr"])
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    try:
+    with atomic_directory(out) as tmp:
         from tqdm import tqdm
 
         best_loss, best_state, best_epoch, stale = float("inf"), None, 0, 0
@@ -374,13 +372,6 @@ def train(
                               "val_acc": val_acc, "best_epoch": best_epoch},  # fmt: skip
         }
         written = checkpoint.save(model, config, tmp, weights_dtype=weights_dtype)
-        tmp.chmod(0o755)  # mkdtemp makes it private
-        if out.exists():
-            out.rmdir()  # empty (checked above)
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return written
 
 
