@@ -19,14 +19,14 @@ import dataclasses
 import datetime
 import functools
 import json
-import os
 import pathlib
 import subprocess
-import tempfile
 import time
 from typing import Any
 
 import numpy as np
+
+from softgrasp_gym.io import atomic_write_text
 
 SCHEMA_VERSION = 1
 DIRECTIONS = ("higher", "lower")
@@ -198,19 +198,6 @@ def validate_results(doc: Any, spec: BenchmarkSpec | None = None, where: str = "
             raise ValueError(f"{where}: metrics {sorted(doc['metrics'])} differ from the spec's")
 
 
-def write_atomic(path: pathlib.Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-
-
 def git_commit() -> str:
     try:
         out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
@@ -261,7 +248,7 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     }
     validate_results(doc, spec)
     path = pathlib.Path(root) / "results" / spec.task / f"{entry}.json"
-    write_atomic(path, json.dumps(doc, indent=2) + "\n")
+    atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
     return path
 
 
@@ -367,5 +354,5 @@ def render(root: str | pathlib.Path = "leaderboards", html: str | pathlib.Path |
 
         write_site(tables, html)
     path = root / "README.md"
-    write_atomic(path, render_markdown(tables))
+    atomic_write_text(path, render_markdown(tables))
     return path
