@@ -2,17 +2,15 @@
 
 Episode ``i`` is reset with the ``i``-th seed spawned from the root seed
 (``numpy.random.SeedSequence(root).spawn``), so every policy meets the same episodes. A
-policy is a baseline name (``random``, ``no_reaction``, ``max_grip``, ``predictor_trigger``)
-or the ``model.zip`` of a ``softgrasp train`` run, whose ``run.json`` says which algorithm
-and observation wrappers to rebuild.
-
-Loading an SB3 ``.zip`` unpickles code: evaluate only files you trust.
+policy is a baseline name (``random``, ``no_reaction``, ``max_grip``, ``predictor_trigger``),
+a safe policy directory (:mod:`~softgrasp_gym.agents.safe_policy`, loaded without unpickling),
+or, with ``trust_pickle``, the ``model.zip`` of a ``softgrasp train`` run; ``policy.json`` or
+``run.json`` says which algorithm and observation wrappers to rebuild.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import pathlib
 import time
 from typing import Any
@@ -41,49 +39,83 @@ class LoadedPolicy:
     name: str
 
 
-def load_policy(spec: str, env_id: str, env_options: dict[str, Any], seed: int = 0, predictor: str | None = None) -> LoadedPolicy:
-    """A baseline by name, or an SB3 model from a run's ``model.zip`` (trusted files only).
+def _setup(observation: Any, where: str) -> ObservationSetup:
+    """The observation wrappers a run recorded (``run.json`` or ``policy.json``)."""
+    valid = (
+        isinstance(observation, dict)
+        and set(observation) <= {"imu_window", "predictor"}
+        and (observation.get("imu_window") is None or type(observation["imu_window"]) is int)
+        and (observation.get("predictor") is None or isinstance(observation["predictor"], str))
+    )
+    if not valid:
+        raise ValueError(f"{where}: 'observation' must be {{'imu_window': int or null, 'predictor': str or null}}, "
+                         f"got {observation!r}")
+    return ObservationSetup(**observation)
+
+
+def _baseline(spec: str, space: gym.Space, seed: int, predictor: str | None) -> LoadedPolicy:
+    if spec == "random":
+        return LoadedPolicy(baselines.RandomPolicy(space, seed), ObservationSetup(), spec)
+    if spec == "no_reaction":
+        return LoadedPolicy(baselines.NoReaction(space), ObservationSetup(), spec)
+    if spec == "max_grip":
+        return LoadedPolicy(baselines.MaxGrip(space), ObservationSetup(), spec)
+    from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR
+
+    name = f"{spec} ({predictor or DEFAULT_PREDICTOR})"
+    return LoadedPolicy(baselines.PredictorTrigger(space, 1, predictor), ObservationSetup(), name)
+
+
+def _trained(spec: str, trust_pickle: bool) -> tuple[Any, str, ObservationSetup, str]:
+    """Policy, env id trained on, observation wrappers and run name of a safe directory or a zip."""
+    from softgrasp_gym.agents import safe_policy
+
+    path = pathlib.Path(spec)
+    if safe_policy.is_safe_policy(path):
+        policy, config = safe_policy.load_safe_policy(path)
+        return policy, config["env_id"], _setup(config["observation"], str(path / safe_policy.CONFIG)), config["name"]
+    if path.suffix != ".zip":
+        raise ValueError(f"unknown policy {spec!r}; expected one of {BASELINES}, a safe policy directory "
+                         "(softgrasp export-policy) or a model .zip (with --trust-pickle)")
+    run = safe_policy.read_run(path)
+    if not trust_pickle:
+        raise ValueError(f"refusing to load {spec}: an SB3 .zip runs pickled code when loaded; export it once "
+                         "with `softgrasp export-policy` and evaluate the directory, or pass --trust-pickle "
+                         "if you trust this file")
+    setup = _setup(run["observation"], str(path.parent / "run.json"))
+    safe_policy.unpickle_warning(path)
+    return algorithms()[run["algo"]].load(path, device="cpu"), run["env_id"], setup, path.parent.name
+
+
+def load_policy(spec: str, env_id: str, env_options: dict[str, Any], seed: int = 0, predictor: str | None = None,
+                *, trust_pickle: bool = False) -> LoadedPolicy:
+    """A baseline by name, a safe policy directory (``softgrasp export-policy``), or, with
+    ``trust_pickle``, an SB3 ``model.zip`` of a ``softgrasp train`` run (unpickled, with a warning).
 
     Raises:
-        ValueError: an unknown name, a missing file or ``run.json``, a run on another
-            env, or a policy whose action or observation space does not match the env.
+        ValueError: an unknown name, a missing file or ``run.json``, a zip without
+            ``trust_pickle`` (refused before it is opened), a safe policy that fails its
+            checks, a run on another env, or a policy whose action or observation space
+            does not match the env.
     """
-    probe = gym.make(env_id, **env_options)
+    if spec in BASELINES:
+        probe = gym.make(env_id, **env_options)
+        try:
+            return _baseline(spec, probe.action_space, seed, predictor)
+        finally:
+            probe.close()
+    policy, trained_on, setup, name = _trained(spec, trust_pickle)
+    if trained_on != env_id:
+        raise ValueError(f"{spec} was trained on {trained_on!r}, not on {env_id!r}")
+    env = setup.wrap(gym.make(env_id, **env_options))
     try:
-        space = probe.action_space
-        if spec == "random":
-            return LoadedPolicy(baselines.RandomPolicy(space, seed), ObservationSetup(), spec)
-        if spec == "no_reaction":
-            return LoadedPolicy(baselines.NoReaction(space), ObservationSetup(), spec)
-        if spec == "max_grip":
-            return LoadedPolicy(baselines.MaxGrip(space), ObservationSetup(), spec)
-        if spec == "predictor_trigger":
-            from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR
-
-            name = f"{spec} ({predictor or DEFAULT_PREDICTOR})"
-            return LoadedPolicy(baselines.PredictorTrigger(space, 1, predictor), ObservationSetup(), name)
-        path = pathlib.Path(spec)
-        if path.suffix != ".zip":
-            raise ValueError(f"unknown policy {spec!r}; expected one of {BASELINES} or a model .zip")
-        if not path.is_file():
-            raise ValueError(f"policy file {spec!r} does not exist")
-        run_file = path.parent / "run.json"
-        if not run_file.is_file():
-            raise ValueError(f"{spec}: no run.json beside it (a model written by softgrasp train is expected)")
-        run = json.loads(run_file.read_text())
-        if run["env_id"] != env_id:
-            raise ValueError(f"{spec} was trained on {run['env_id']!r}, not on {env_id!r}")
-        setup = ObservationSetup(**run["observation"])
-        model = algorithms()[run["algo"]].load(path, device="cpu")
-        env = setup.wrap(probe)
-        if model.action_space != env.action_space:
-            raise ValueError(f"{spec} acts in {model.action_space}, but {env_id} expects {env.action_space}")
-        if model.observation_space != env.observation_space:
-            raise ValueError(f"{spec} observes {model.observation_space}, but the env gives {env.observation_space}")
-        name = path.parent.name + (f" (+ predictor {setup.predictor})" if setup.predictor else "")
-        return LoadedPolicy(model, setup, name)
+        if policy.action_space != env.action_space:
+            raise ValueError(f"{spec} acts in {policy.action_space}, but {env_id} expects {env.action_space}")
+        if policy.observation_space != env.observation_space:
+            raise ValueError(f"{spec} observes {policy.observation_space}, but the env gives {env.observation_space}")
     finally:
-        probe.close()
+        env.close()
+    return LoadedPolicy(policy, setup, name + (f" (+ predictor {setup.predictor})" if setup.predictor else ""))
 
 
 def run_episodes(
@@ -92,8 +124,10 @@ def run_episodes(
     env_options: dict[str, Any],
     seeds: list[int],
 ) -> list[dict[str, Any]]:
-    """Play one episode per seed (deterministic actions); one record per episode."""
+    """Play one episode per seed (deterministic actions); one record per episode, its
+    length in steps and in simulated seconds (``env.unwrapped.dt`` per step)."""
     env = loaded.setup.wrap(gym.make(env_id, **env_options))
+    dt = float(env.unwrapped.dt)
     records = []
     try:
         for seed in seeds:
@@ -113,6 +147,7 @@ def run_episodes(
                 "mean_effort": float(info.get("mean_effort", np.nan)),
                 "return": total,
                 "length": steps,
+                "seconds": steps * dt,
                 "physics_error": "physics_error" in info,
                 "object": info["object"],
                 "scenario": info["scenario"],
@@ -124,7 +159,7 @@ def run_episodes(
 
 
 def summarize(records: list[dict[str, Any]]) -> dict[str, float]:
-    """Success, drop and crush rates, mean effort, return and length."""
+    """Success, drop and crush rates, mean effort, return, length (steps) and duration (s)."""
     def mean(key: str) -> float:
         return float(np.mean([r[key] for r in records]))
 
@@ -135,12 +170,14 @@ def summarize(records: list[dict[str, Any]]) -> dict[str, float]:
         "mean_effort": mean("mean_effort"),
         "mean_return": mean("return"),
         "mean_length": mean("length"),
+        "mean_seconds": mean("seconds"),
     }
 
 
 def evaluate(policy: str, env_id: str, episodes: int, seed: int, env_options: dict[str, Any] | None = None,
-             predictor: str | None = None) -> dict[str, Any]:
-    """Evaluate ``policy`` on ``episodes`` seeded episodes; metrics, episodes/s and records."""
+             predictor: str | None = None, *, trust_pickle: bool = False) -> dict[str, Any]:
+    """Evaluate ``policy`` (see :func:`load_policy`) on ``episodes`` seeded episodes;
+    metrics, episodes/s and records."""
     import torch
 
     torch.set_num_threads(1)
@@ -148,7 +185,7 @@ def evaluate(policy: str, env_id: str, episodes: int, seed: int, env_options: di
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     env_options = dict(env_options or {})
-    loaded = load_policy(policy, env_id, env_options, seed, predictor)
+    loaded = load_policy(policy, env_id, env_options, seed, predictor, trust_pickle=trust_pickle)
     start = time.perf_counter()
     records = run_episodes(loaded, env_id, env_options, episode_seeds(seed, episodes))
     seconds = time.perf_counter() - start

@@ -35,7 +35,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _add_agent_parsers(sub) -> None:
-    """``train``, ``evaluate`` and ``leaderboard`` (need the train extra when run)."""
+    """``train``, ``evaluate``, ``export-policy`` and ``leaderboard`` (need the train extra when run)."""
     train = sub.add_parser("train", help="train an SB3 agent (hyper-parameters from agents/hyperparams/<algo>.yml)")
     train.add_argument("--algo", required=True, choices=("ppo", "sac"))
     train.add_argument("--env", required=True, help="env id, e.g. softgrasp/SlipHold-v0")
@@ -50,19 +50,28 @@ def _add_agent_parsers(sub) -> None:
     train.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     evaluate = sub.add_parser("evaluate", help="success, drop and crush rates, mean effort, episodes/s of a policy")
     evaluate.add_argument("--policy", required=True,
-                          help="random | no_reaction | max_grip | predictor_trigger | PATH.zip (trusted files only)")
+                          help="random | no_reaction | max_grip | predictor_trigger | a safe policy DIR "
+                               "(softgrasp export-policy) | PATH.zip (with --trust-pickle)")
+    evaluate.add_argument("--trust-pickle", action="store_true",
+                          help="allow an SB3 .zip policy: loading it runs code pickled into it (trusted files only)")
     evaluate.add_argument("--env", required=True)
     evaluate.add_argument("--episodes", type=positive_int, default=20)
     evaluate.add_argument("--seed", type=seed, default=0, help="root of the episode seeds, in [0, 2**32)")
     evaluate.add_argument("--env-options", type=json_object, default={})
     evaluate.add_argument("--predictor", default=None, help="predictor of predictor_trigger (name or directory)")
     evaluate.add_argument("--out", type=pathlib.Path, default=None, help="also write the results as JSON")
+    export = sub.add_parser("export-policy", help="write a trained model.zip as a safe policy directory (no pickle)")
+    export.add_argument("--model", type=pathlib.Path, required=True, help="model.zip of a softgrasp train run")
+    export.add_argument("--out", type=pathlib.Path, required=True, help="new (or empty) policy directory")
+    export.add_argument("--trust-pickle", action="store_true",
+                        help="required: reading the zip runs code pickled into it (trusted files only)")
     board = sub.add_parser("leaderboard", help="run a leaderboard entry or render the tables")
     bsub = board.add_subparsers(dest="leaderboard_command", required=True)
     run = bsub.add_parser("run", help="evaluate a policy on a task's benchmark spec, write its results JSON")
     run.add_argument("--task", required=True, help="spec name, e.g. SlipHold-v0")
     run.add_argument("--entry", required=True, help="entry name (the results file's name)")
     run.add_argument("--policy", required=True, help="as for softgrasp evaluate")
+    run.add_argument("--trust-pickle", action="store_true", help="as for softgrasp evaluate")
     run.add_argument("--group", default=None, help="method name shared by entries over training seeds")
     run.add_argument("--predictor", default=None)
     run.add_argument("--root", type=pathlib.Path, default=pathlib.Path("leaderboards"))
@@ -82,7 +91,7 @@ def _predictor_name(value: str | None) -> str | None:
 
 
 def _run_agents(args) -> int:
-    """Run ``train``, ``evaluate`` or ``leaderboard``; outputs are checked before any work."""
+    """Run ``train``, ``evaluate``, ``export-policy`` or ``leaderboard``; outputs are checked before any work."""
     if args.command == "train":
         from softgrasp_gym.agents.training import train
 
@@ -98,7 +107,8 @@ def _run_agents(args) -> int:
 
         if args.out is not None:
             check_writable(args.out)
-        result = evaluate(args.policy, args.env, args.episodes, args.seed, args.env_options, args.predictor)
+        result = evaluate(args.policy, args.env, args.episodes, args.seed, args.env_options, args.predictor,
+                          trust_pickle=args.trust_pickle)
         for name, value in result["metrics"].items():
             print(f"{name:>13}: {value:.3f}")
         print(f"   episodes/s: {result['episodes_per_second']:.2f}")
@@ -106,13 +116,17 @@ def _run_agents(args) -> int:
             from softgrasp_gym.io import atomic_write_text
 
             atomic_write_text(args.out, json.dumps(result, indent=2) + "\n")
+    elif args.command == "export-policy":
+        from softgrasp_gym.agents.safe_policy import export_policy
+
+        print(export_policy(args.model, args.out, trust_pickle=args.trust_pickle))
     elif args.leaderboard_command == "run":
         from softgrasp_gym.leaderboard import run_entry
 
         check_writable(args.root / "results" / args.task / f"{args.entry}.json")
 
         print(run_entry(args.task, args.entry, args.policy, root=args.root, group=args.group,
-                        predictor=args.predictor, episodes=args.episodes))
+                        predictor=args.predictor, episodes=args.episodes, trust_pickle=args.trust_pickle))
     else:
         from softgrasp_gym.leaderboard import render
 
@@ -138,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         from softgrasp_gym.predictor.cli import main as predictor_main
 
         return predictor_main(args.argv)
-    elif args.command in ("train", "evaluate", "leaderboard"):
+    elif args.command in ("train", "evaluate", "export-policy", "leaderboard"):
         try:
             return _run_agents(args)
         except ValueError as error:

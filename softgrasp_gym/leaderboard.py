@@ -5,12 +5,15 @@ Layout (``root``, default ``./leaderboards``)::
     specs/<Task>.yml           benchmark spec (see :class:`BenchmarkSpec`)
     results/<Task>/<entry>.json one file per entry, written atomically, schema-checked
     README.md                  rendered by :func:`render` from every results file
+    site/                      the web pages, ``render(html=...)`` (:mod:`softgrasp_gym.leaderboard_site`)
 
 Confidence intervals are 95 %: Wilson score intervals for rates, a seeded percentile
 bootstrap (10 000 resamples) for means. Results record the spec version, the package and
-MuJoCo versions, the episode seeds and the git commit.
+MuJoCo versions, the episode seeds and the git commit; their JSON Schema is
+:data:`RESULTS_SCHEMA` (``softgrasp_gym/leaderboard_schema.json``).
 
-Loading an SB3 ``.zip`` policy unpickles code: run only entries whose files you trust.
+Entries are submitted as safe policy directories (``softgrasp export-policy``); an SB3
+``.zip`` unpickles code and is loaded only with ``trust_pickle``.
 """
 
 from __future__ import annotations
@@ -210,11 +213,14 @@ def git_commit() -> str:
 
 
 def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = "leaderboards",
-              group: str | None = None, predictor: str | None = None, episodes: int | None = None) -> pathlib.Path:
+              group: str | None = None, predictor: str | None = None, episodes: int | None = None,
+              trust_pickle: bool = False) -> pathlib.Path:
     """Evaluate ``policy`` on the task's protocol and write ``results/<task>/<entry>.json``.
 
-    ``episodes`` overrides the spec's count (smoke tests); such a file says so by its count.
-    Nothing is written unless the evaluation finished and its document passed the schema.
+    ``policy`` is a baseline name, a safe policy directory, or with ``trust_pickle`` an SB3
+    zip (:func:`softgrasp_gym.agents.evaluation.load_policy`). ``episodes`` overrides the
+    spec's count (smoke tests); such a file says so by its count. Nothing is written unless
+    the evaluation finished and its document passed the schema.
     """
     from importlib.metadata import version
 
@@ -225,7 +231,7 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     spec = load_spec(task, root)
     n = spec.episodes if episodes is None else episodes
     seeds = episode_seeds(spec.root_seed, n)
-    loaded = load_policy(policy, spec.env_id, spec.options, spec.root_seed, predictor)
+    loaded = load_policy(policy, spec.env_id, spec.options, spec.root_seed, predictor, trust_pickle=trust_pickle)
     start = time.perf_counter()
     records = run_episodes(loaded, spec.env_id, spec.options, seeds)
     seconds = time.perf_counter() - start

@@ -112,7 +112,10 @@ def test_evaluation_is_seeded_and_reports_the_metrics():
     b = evaluate("no_reaction", ENV_ID, 2, seed=4)
     assert a["records"] == b["records"]
     assert [r["seed"] for r in a["records"]] == episode_seeds(4, 2)
-    assert set(a["metrics"]) == {"success_rate", "drop_rate", "crush_rate", "mean_effort", "mean_return", "mean_length"}
+    assert set(a["metrics"]) == {"success_rate", "drop_rate", "crush_rate", "mean_effort", "mean_return", "mean_length",
+                                 "mean_seconds"}
+    dt = gym.make(ENV_ID).unwrapped.dt
+    assert all(r["seconds"] == r["length"] * dt for r in a["records"]) and a["metrics"]["mean_seconds"] > 0
     assert a["episodes_per_second"] > 0
 
 
@@ -121,6 +124,9 @@ def test_unknown_policies_are_clear_errors(tmp_path):
         load_policy("greedy", ENV_ID, {})
     with pytest.raises(ValueError, match="does not exist"):
         load_policy(str(tmp_path / "model.zip"), ENV_ID, {})
+    (tmp_path / "policy.json").write_text("{}")
+    with pytest.raises(ValueError, match="missing policy.safetensors"):
+        load_policy(str(tmp_path), ENV_ID, {})
 
 
 # -- end to end (the CI training smoke test) ----------------------------------------------
@@ -140,25 +146,34 @@ def test_train_save_load_evaluate_and_leaderboard_end_to_end(tmp_path, slip_net,
     assert cli.main(argv) == 2 and "already holds" in capsys.readouterr().err
 
     out = tmp_path / "eval.json"
-    assert cli.main(["evaluate", "--policy", str(run / "model.zip"), "--env", ENV_ID, "--episodes", "2",
-                     "--out", str(out)]) == 0
+    with pytest.warns(UserWarning, match="unpickles code"):
+        assert cli.main(["evaluate", "--policy", str(run / "model.zip"), "--env", ENV_ID, "--episodes", "2",
+                         "--out", str(out), "--trust-pickle"]) == 0
     result = json.loads(out.read_text())
     assert result["episodes"] == 2 and 0.0 <= result["metrics"]["success_rate"] <= 1.0
 
+    # the safe export (with the predictor observation) gives the zip's results on the leaderboard
+    safe = tmp_path / "safe" / "run"
+    with pytest.warns(UserWarning):
+        assert cli.main(["export-policy", "--model", str(run / "model.zip"), "--out", str(safe), "--trust-pickle"]) == 0
     root = tmp_path / "boards"
     shutil.copytree(REPO / "leaderboards" / "specs", root / "specs")
+    with pytest.warns(UserWarning):
+        assert cli.main(["leaderboard", "run", "--task", "SlipHold-v0", "--entry", "zip", "--policy",
+                         str(run / "model.zip"), "--root", str(root), "--episodes", "2", "--trust-pickle"]) == 0
     assert cli.main(["leaderboard", "run", "--task", "SlipHold-v0", "--entry", "smoke", "--policy",
-                     str(run / "model.zip"), "--root", str(root), "--episodes", "2"]) == 0
+                     str(safe), "--root", str(root), "--episodes", "2"]) == 0
     doc = json.loads((root / "results" / "SlipHold-v0" / "smoke.json").read_text())
     leaderboard.validate_results(doc, leaderboard.load_spec("SlipHold-v0", root))
     assert doc["policy"] == f"run (+ predictor {slip_net})" and doc["episodes"] == 2
+    assert doc["metrics"] == json.loads((root / "results" / "SlipHold-v0" / "zip.json").read_text())["metrics"]
     assert cli.main(["leaderboard", "render", "--root", str(root)]) == 0
-    assert "| 1 | smoke |" in (root / "README.md").read_text()
+    assert "| smoke |" in (root / "README.md").read_text()
 
     # a model trained with the predictor observation cannot act in the plain env
     other = tmp_path / "plain"
     (other).mkdir()
     shutil.copy(run / "model.zip", other / "model.zip")
     (other / "run.json").write_text(json.dumps({**record, "observation": {"imu_window": 5, "predictor": None}}))
-    with pytest.raises(ValueError, match="observes"):
-        load_policy(str(other / "model.zip"), ENV_ID, {})
+    with pytest.warns(UserWarning), pytest.raises(ValueError, match="observes"):
+        load_policy(str(other / "model.zip"), ENV_ID, {}, trust_pickle=True)
