@@ -20,7 +20,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     """Add the ``render`` command to the top-level sub-parsers ``sub``."""
     from softgrasp_gym.models.hands import HANDS
     from softgrasp_gym.models.objects import OBJECTS
-    from softgrasp_gym.video import FPS_CHOICES
+    from softgrasp_gym.video import DEFAULT_FPS, FPS_CHOICES, GIF_FPS_CHOICES
 
     render = sub.add_parser("render", help="picture of the scripted grasp of one object, held; or a video of an episode")
     what = render.add_mutually_exclusive_group(required=True)
@@ -37,8 +37,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     video.add_argument("--env", default=GRASP_LIFT, help=f"env id (default {GRASP_LIFT})")
     video.add_argument("--env-options", type=json_object, default={}, help="gym.make options as JSON")
     video.add_argument("--predictor", default=None, help="predictor of predictor_trigger (name or directory)")
-    video.add_argument("--fps", type=positive_int, choices=FPS_CHOICES, default=35, metavar="FPS",
-                       help=f"frames per second, a divisor of the 70 Hz steps: {', '.join(map(str, FPS_CHOICES))} (default 35)")
+    video.add_argument("--fps", type=positive_int, choices=FPS_CHOICES, default=None, metavar="FPS",
+                       help=f"frames per second, a divisor of the 70 Hz steps: {', '.join(map(str, FPS_CHOICES))} "
+                            f"(default {DEFAULT_FPS['ffmpeg']}; GIF: {', '.join(map(str, GIF_FPS_CHOICES))}, "
+                            f"default {DEFAULT_FPS['gif']})")
     video.add_argument("--steps", type=positive_int, default=None, help="stop after this many steps (default: the episode's end)")
     video.add_argument("--imu-panel", action="store_true", help="draw the glove signals beside the frames")
     return render

@@ -27,6 +27,9 @@ GRASP_LIFT = "softgrasp/GraspLift-v0"
 RATE = 70
 #: frame rates that sample the 70 Hz steps evenly
 FPS_CHOICES = tuple(f for f in range(1, RATE + 1) if RATE % f == 0)
+#: GIF frames last whole 1/100 s, and viewers slow down frames under 2/100 s
+GIF_FPS_CHOICES = tuple(f for f in FPS_CHOICES if 100 % f == 0 and f <= 50)
+DEFAULT_FPS = {"gif": 10, "ffmpeg": 35}
 FFMPEG_SUFFIXES = frozenset({".mp4", ".mkv", ".webm", ".mov", ".avi"})
 VIDEO_SUFFIXES = FFMPEG_SUFFIXES | {".gif"}
 PANEL_SECONDS = 3.0
@@ -150,7 +153,7 @@ def record_episode(
     *,
     env_options: dict[str, Any] | None = None,
     seed: int = 0,
-    fps: int = 35,
+    fps: int | None = None,
     imu_panel: bool = False,
     max_steps: int | None = None,
     predictor: str | None = None,
@@ -164,7 +167,8 @@ def record_episode(
             is then one object) or anything ``softgrasp evaluate --policy`` takes.
         env_id, env_options: the env and its ``gym.make`` options.
         seed: the episode's reset seed.
-        fps: one of :data:`FPS_CHOICES` (a frame every ``70 / fps`` steps).
+        fps: one of :data:`FPS_CHOICES` (a frame every ``70 / fps`` steps), of
+            :data:`GIF_FPS_CHOICES` for a GIF; default 35, 10 for a GIF.
         imu_panel: draw the glove signals beside each frame.
         max_steps: stop after this many steps (default: the episode's end).
         predictor: the predictor of ``predictor_trigger``.
@@ -174,8 +178,13 @@ def record_episode(
             the episode runs).
     """
     path = check_video_path(path)
+    gif = path.suffix.lower() == ".gif"
+    fps = DEFAULT_FPS["gif" if gif else "ffmpeg"] if fps is None else fps
     if fps not in FPS_CHOICES:
         raise ValueError(f"fps must divide the 70 Hz step rate, one of {FPS_CHOICES}; got {fps!r}")
+    if gif and fps not in GIF_FPS_CHOICES:
+        raise ValueError(f"a GIF frame lasts a whole number of 1/100 s, 2 at least: fps must be one of "
+                         f"{GIF_FPS_CHOICES}, got {fps}")
     if max_steps is not None and max_steps < 1:
         raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
     options = dict(env_options or {})
@@ -258,4 +267,4 @@ def _play(path, env, act, obs, info, fps, imu_panel, max_steps) -> VideoReport:
                        bool(info.get("is_success", False)))  # fmt: skip
 
 
-__all__ = ["FPS_CHOICES", "IMUPanel", "VIDEO_SUFFIXES", "VideoReport", "check_video_path", "record_episode"]
+__all__ = ["DEFAULT_FPS", "FPS_CHOICES", "GIF_FPS_CHOICES", "IMUPanel", "VIDEO_SUFFIXES", "VideoReport", "check_video_path", "record_episode"]
