@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The SlipHold-v0 leaderboard's full runs: scripted baselines, PPO and PPO + predictor
 # observation over 3 training seeds at one budget (agents/hyperparams/ppo.yml: n_timesteps),
-# each evaluated on leaderboards/specs/SlipHold-v0.yml, then the table rendered.
+# each exported as a safe policy and evaluated on leaderboards/specs/SlipHold-v0.yml, then the
+# table and the web site rendered.
 #
 #   scripts/train_leaderboard.sh [baselines|ppo|predictor|render|all]...
 #
@@ -21,7 +22,9 @@ train_and_enter() {  # name, group, extra train args...
   for seed in "${SEEDS[@]}"; do
     local run="$RUNS/$name-seed$seed"
     [ -f "$run/model.zip" ] || { rm -rf "$run"; sg train --algo ppo --env softgrasp/SlipHold-v0 --seed "$seed" --out "$run" --no-progress "$@"; }
-    board --entry "$name-seed$seed" --group "$group" --policy "$run/model.zip"
+    local safe="$RUNS/safe/$name-seed$seed"  # our own zip, trusted once; entered in the safe format
+    [ -f "$safe/policy.json" ] || sg export-policy --model "$run/model.zip" --out "$safe" --trust-pickle
+    board --entry "$name-seed$seed" --group "$group" --policy "$safe"
   done
 }
 
@@ -32,7 +35,7 @@ stage() {
     predictor)
       board --entry predictor_trigger --policy predictor_trigger
       train_and_enter ppo-predictor ppo+predictor --predictor-observation ;;
-    render) sg leaderboard render ;;
+    render) sg leaderboard render --html leaderboards/site ;;
     all) for s in baselines ppo predictor render; do stage "$s"; done ;;
     *) echo "unknown stage $1; expected baselines, ppo, predictor, render or all" >&2; exit 2 ;;
   esac

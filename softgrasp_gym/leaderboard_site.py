@@ -51,7 +51,8 @@ def _page(title: str, body: list[str]) -> str:
 
 
 def _cell(text: str, value: Any, number: bool = False, title: str | None = None) -> str:
-    attributes = f' class="number"' if number else ""
+    """A ``<td>`` showing ``text`` (HTML) and sorting by ``value``."""
+    attributes = ' class="number"' if number else ""
     attributes += f' data-value="{_e(value)}"'
     if title is not None:
         attributes += f' title="{_e(title)}"'
@@ -60,7 +61,7 @@ def _cell(text: str, value: Any, number: bool = False, title: str | None = None)
 
 def _metric_cell(entry: dict[str, Any]) -> str:
     value, (low, high) = entry["value"], entry["ci95"]
-    return _cell(f'{value:.3f} <span class="ci">[{low:.3f}, {high:.3f}]</span>', repr(float(value)), number=True,
+    return _cell(f'{value:.3f}<span class="ci">[{low:.3f}, {high:.3f}]</span>', repr(float(value)), number=True,
                  title=fmt_metric(entry))
 
 
@@ -69,13 +70,13 @@ def entries_table(table: Table) -> list[str]:
     spec = table.spec
     headers = [("rank", "number"), ("entry", "text"), ("policy", "text"), ("group", "text")]
     headers += [(f"{m.name} {'↑' if m.direction == 'higher' else '↓'}", "number") for m in spec.metrics]
-    headers += [("episodes", "number"), ("spec version", "number"), ("commit", "text"), ("created", "text"),
+    headers += [("episodes", "number"), ("spec", "number"), ("commit", "text"), ("created", "text"),
                 ("versions", "text")]
     lines = ['<div class="scroll">', '<table class="sortable" id="entries">', "<thead><tr>"]
     lines += [f'<th scope="col" data-type="{kind}">{_e(name)}</th>' for name, kind in headers]
     lines += ["</tr></thead>", "<tbody>"]
     for rank, doc in enumerate(table.docs, 1):
-        versions = f"softgrasp-gym {doc['versions']['softgrasp-gym']}, MuJoCo {doc['versions']['mujoco']}"
+        versions = f"{doc['versions']['softgrasp-gym']} / MuJoCo {doc['versions']['mujoco']}"
         cells = [
             _cell(str(rank), rank, number=True),
             _cell(_e(doc["entry"]), doc["entry"]),

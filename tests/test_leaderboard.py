@@ -142,6 +142,17 @@ def test_a_bad_results_file_fails_render_and_leaves_the_table(root):
     assert (root / "README.md").read_text() == before
 
 
+def test_the_committed_tables_and_site_are_rendered_from_the_committed_results(tmp_path):
+    shutil.copytree(REPO / "leaderboards" / "specs", tmp_path / "specs")
+    shutil.copytree(REPO / "leaderboards" / "results", tmp_path / "results")
+    assert render(tmp_path).read_text() == (REPO / "leaderboards" / "README.md").read_text()
+    render(tmp_path, html=tmp_path / "a")
+    render(tmp_path, html=tmp_path / "b")
+    pages = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert pages == sorted(p.name for p in (REPO / "leaderboards" / "site").iterdir())
+    assert all((tmp_path / "a" / p).read_bytes() == (tmp_path / "b" / p).read_bytes() for p in pages)  # reproducible
+
+
 def test_render_of_a_missing_root_is_a_clear_error_and_creates_nothing(tmp_path, capsys):
     from softgrasp_gym import cli
 
