@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import datetime
 import functools
+import importlib
 import json
 import pathlib
 import subprocess
@@ -44,6 +45,14 @@ METRIC_FIELDS = {
     "mean_effort": "mean_effort",
     "mean_return": "return",
 }
+
+
+def _optional(module: str):
+    """An optional dependency of the ``leaderboard`` extra, or an ImportError saying how to install it."""
+    try:
+        return importlib.import_module(module)
+    except ImportError as error:
+        raise ImportError(f"the leaderboard needs {module.split('.')[0]}: pip install 'softgrasp-gym[leaderboard]'") from error
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,8 +100,7 @@ _SPEC_KEYS = {f.name for f in dataclasses.fields(BenchmarkSpec)} - {"task"}
 
 def load_spec(task: str, root: str | pathlib.Path = "leaderboards") -> BenchmarkSpec:
     """Read and validate ``specs/<task>.yml``; a clear ``ValueError`` for anything wrong."""
-    import yaml
-
+    yaml = _optional("yaml")
     path = pathlib.Path(root) / "specs" / f"{task}.yml"
     if not path.is_file():
         known = sorted(p.stem for p in (pathlib.Path(root) / "specs").glob("*.yml"))
@@ -124,9 +132,7 @@ def load_spec(task: str, root: str | pathlib.Path = "leaderboards") -> Benchmark
 # -- statistics ---------------------------------------------------------------------------
 def wilson(successes: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion (``scipy.stats.binomtest``)."""
-    from scipy.stats import binomtest
-
-    ci = binomtest(successes, n).proportion_ci(confidence_level=confidence, method="wilson")
+    ci = _optional("scipy.stats").binomtest(successes, n).proportion_ci(confidence_level=confidence, method="wilson")
     low = 0.0 if successes == 0 else float(ci.low)  # exact ends: no rounding residue
     high = 1.0 if successes == n else float(ci.high)
     return low, high
@@ -140,8 +146,7 @@ def bootstrap_mean(values: np.ndarray, seed: int, resamples: int = BOOTSTRAP_RES
     was computed with (same resamples, equal to 1e-15). One value has no spread: its
     interval is the value itself.
     """
-    from scipy.stats import bootstrap
-
+    bootstrap = _optional("scipy.stats").bootstrap
     values = np.asarray(values, dtype=np.float64)
     if len(values) == 1:
         return float(values[0]), float(values[0])
@@ -169,8 +174,7 @@ RESULTS_SCHEMA = pathlib.Path(__file__).with_name("leaderboard_schema.json")
 
 @functools.lru_cache(maxsize=1)
 def _results_validator():
-    import jsonschema
-
+    jsonschema = _optional("jsonschema")
     schema = json.loads(RESULTS_SCHEMA.read_text())
     jsonschema.Draft202012Validator.check_schema(schema)
     return jsonschema.Draft202012Validator(schema)
@@ -180,8 +184,7 @@ def validate_results(doc: Any, spec: BenchmarkSpec | None = None, where: str = "
     """Check a results document against :data:`RESULTS_SCHEMA` (``jsonschema``), then what a
     schema cannot say: one seed per episode, each value inside its interval, and (given a
     spec) the task, spec version, env id and metric names of the spec."""
-    import jsonschema
-
+    jsonschema = _optional("jsonschema")
     error = jsonschema.exceptions.best_match(_results_validator().iter_errors(doc))
     if error is not None:
         raise ValueError(f"{where}: {error.json_path}: {error.message}")

@@ -153,6 +153,19 @@ def test_the_committed_tables_and_site_are_rendered_from_the_committed_results(t
     assert all((tmp_path / "a" / p).read_bytes() == (tmp_path / "b" / p).read_bytes() for p in pages)  # reproducible
 
 
+def test_a_missing_optional_dependency_names_the_extra(root, monkeypatch):
+    real = leaderboard.importlib.import_module
+
+    def without_jsonschema(name):
+        if name == "jsonschema":
+            raise ImportError("No module named 'jsonschema'")
+        return real(name)
+
+    monkeypatch.setattr(leaderboard.importlib, "import_module", without_jsonschema)
+    with pytest.raises(ImportError, match=r"needs jsonschema: pip install 'softgrasp-gym\[leaderboard\]'"):
+        validate_results({}, None)
+
+
 def test_render_of_a_missing_root_is_a_clear_error_and_creates_nothing(tmp_path, capsys):
     from softgrasp_gym import cli
 

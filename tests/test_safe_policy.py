@@ -196,3 +196,23 @@ def test_export_refuses_without_trust_and_into_a_non_empty_folder(run, tmp_path)
         safe_policy.export_policy(run / "model.zip", tmp_path / "full", trust_pickle=True)
     assert sorted(p.name for p in (tmp_path / "full").iterdir()) == ["keep.txt"]
     assert not (tmp_path / "out").exists()
+
+
+def test_a_sac_policy_round_trips(tmp_path):
+    from stable_baselines3 import SAC
+
+    run = tmp_path / "sac-tiny"
+    run.mkdir()
+    venv = ObservationSetup().make_vec(ENV_ID, 1, 0, {})
+    model = SAC("MultiInputPolicy", venv, seed=0, device="cpu", buffer_size=10, policy_kwargs={"net_arch": [8]})
+    model.save(run / "model.zip")
+    venv.close()
+    (run / "run.json").write_text(json.dumps({"algo": "sac", "env_id": ENV_ID, "observation": {"imu_window": None, "predictor": None}}))
+    with pytest.warns(UserWarning):
+        safe_policy.export_policy(run / "model.zip", tmp_path / "safe", trust_pickle=True)
+    policy, config = safe_policy.load_safe_policy(tmp_path / "safe")
+    assert config["algorithm"] == "sac" and config["policy_kwargs"]["activation_fn"] == "torch.nn.ReLU"
+    space = policy.observation_space
+    space.seed(1)
+    batch = {key: np.stack([space[key].sample() for _ in range(16)]) for key in space.spaces}
+    np.testing.assert_array_equal(policy.predict(batch, deterministic=True)[0], model.predict(batch, deterministic=True)[0])
