@@ -5,8 +5,9 @@ included, so an episode of ``S`` steps gives ``1 + S // (70 / fps)`` frames. Wit
 ``imu_panel`` a 320 x 240 panel is drawn to the right of each frame: the magnitude of
 every IMU's acceleration and angular rate over the last 3 s, as the policy observed them
 (noise included), with the time and label phase. MP4 (and the other ``ffmpeg``
-containers) are written by ``imageio-ffmpeg`` (the ``video`` extra: H.264, yuv420p), GIF by
-Pillow. The file is written atomically (:mod:`softgrasp_gym.io`).
+containers) are written by ``imageio-ffmpeg`` (the ``video`` extra: H.264, yuv420p, 35 fps by
+default), GIF by Pillow (frames of whole 1/100 s: 10 fps by default). The file is written
+atomically (:mod:`softgrasp_gym.io`).
 """
 
 from __future__ import annotations
