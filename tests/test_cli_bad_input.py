@@ -53,7 +53,8 @@ BAD = {
     "finite float": not_float,
     "duration": st.one_of(not_float, floats(high=1 / 70, exclude_max=True), floats(low=600.0, exclude_min=True)),
     "trials": st.one_of(not_int, ints(high=0), ints(low=100_001)),
-    "fps": st.one_of(not_int, ints().filter(lambda t: 70 % int(t) != 0 if int(t) > 0 else True)),
+    "fps": st.one_of(not_int, ints().filter(lambda t: int(t) <= 0 or 70 % int(t) != 0)),
+    "delta": st.one_of(not_int, ints().filter(lambda t: int(t) not in (1, 2, 3))),
     "json object": st.one_of(
         st.text(max_size=12).filter(lambda t: not isinstance(_json(t), dict)),
         st.lists(st.integers(), max_size=3).map(json.dumps),
@@ -104,6 +105,7 @@ CASES = [
     (PTRAIN, "--lr", "positive float"),
     (PTRAIN, "--batch-size", "positive int"),
     (PTRAIN, "--hparams", "json object"),
+    (PTRAIN, "--delta", "delta"),
 ]
 
 

@@ -32,7 +32,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     tr.add_argument("--arch", required=True, choices=ARCHS)
     tr.add_argument("--data", required=True, type=pathlib.Path, help="dataset .h5")
     tr.add_argument("--out", required=True, type=pathlib.Path, help="checkpoint directory (must not exist)")
-    tr.add_argument("--delta", type=int, choices=DELTAS, default=None, help="GRU anticipation (s), default 1")
+    tr.add_argument("--delta", type=positive_int, choices=DELTAS, default=None, help="GRU anticipation (s), default 1")
     tr.add_argument("--epochs", type=positive_int, default=None, help="max epochs (default: the paper's 30)")
     tr.add_argument("--seed", type=seed, default=0, help="in [0, 2**32)")
     tr.add_argument("--patience", type=positive_int, default=DEFAULT_PATIENCE,
