@@ -6,9 +6,13 @@
 | ``"panda"`` or any arm in ``ARMS`` (:class:`ArmMount`) | the arm's flange, through a fixed adapter | damped-least-squares IK at 70 Hz to joint references, joint impedance with gravity compensation inside ``mj_step`` (:mod:`softgrasp_gym.sim.mounts`) |
 
 The hand's wrist frame is the same on both: its origin at the wrist, ``+x`` towards the
-fingertips. On an arm the adapter puts the hand's ``+x`` along the flange's ``z`` (the hand
-continues the forearm, as the SoftHand is mounted on a Panda) and the hand's ``y`` (thumb
-side) along the flange's ``y``.
+fingertips, ``-z`` palmar. On an arm the hand sits on a 90-degree wrist bracket: the flange
+axis is the palm normal (flange ``z`` = the hand's palmar ``-z``, flange ``x`` = the hand's
+``x``), the dorsum faces the flange ``WRIST_BRACKET_DEPTH`` beyond it. A straight mount
+(fingers along the flange axis) was measured first and rejected: a Panda on the table can
+hold its flange horizontal, palm down, 0.4-0.6 m ahead of its base only 0.6-0.95 m above
+the base, so neither the top nor the lateral grasp start of the tasks was reachable; with
+the bracket both are, 0.4-1.0 rad inside every joint range.
 """
 
 from __future__ import annotations
@@ -22,8 +26,9 @@ import mujoco
 from softgrasp_gym.models.arms import ARMS, ArmBlueprint
 from softgrasp_gym.models.hands.base import Hand, HandBlueprint
 
-#: Rotation of the hand's wrist frame in the flange frame: hand x = flange z, y = y, z = -x.
-HAND_ADAPTER_QUAT = (math.sqrt(0.5), 0.0, -math.sqrt(0.5), 0.0)
+#: The hand's wrist frame in the flange frame: x = flange x, y = -flange y, z = -flange z.
+WRIST_BRACKET_QUAT = (0.0, 1.0, 0.0, 0.0)
+WRIST_BRACKET_DEPTH = 0.025  # m from the flange to the wrist origin, along the flange axis
 START_HEIGHT = 0.3  # m: where a mounted wrist is built, before a reset places it
 
 
@@ -43,11 +48,18 @@ class ArmMount:
         base_pos: position of the arm's base in the world (m); the table top is at z = 0 and
             its centre, where objects are placed, at the origin.
         base_yaw: rotation of the base about the world z (rad).
+        cartesian_stiffness: (N/m, N m/rad) of the wrist about its target, realised through
+            the joint impedance (see :mod:`softgrasp_gym.sim.mounts`); the defaults match
+            the floating wrist's (2.1 kN/m, 42 N m/rad measured with the SoftHand).
+        cartesian_damping: (N s/m, N m s/rad) about the moving target, about critical for
+            the arm's effective mass (~3 kg) and the wrist joints' rotor inertia (0.1 kg m^2).
     """
 
     arm: str | object = "panda"
-    base_pos: tuple[float, float, float] = (-0.55, 0.0, 0.0)
+    base_pos: tuple[float, float, float] = (-0.65, 0.0, 0.0)
     base_yaw: float = 0.0
+    cartesian_stiffness: tuple[float, float] = (2000.0, 40.0)
+    cartesian_damping: tuple[float, float] = (150.0, 5.0)
 
     kind = "arm"
 
@@ -57,6 +69,10 @@ class ArmMount:
             raise ValueError(f"base_pos={self.base_pos!r} must be 3 finite numbers (m)")
         if not math.isfinite(float(self.base_yaw)):
             raise ValueError(f"base_yaw={self.base_yaw!r} must be finite (rad)")
+        for name in ("cartesian_stiffness", "cartesian_damping"):
+            value = getattr(self, name)
+            if len(value) != 2 or not all(math.isfinite(float(v)) and v > 0 for v in value):
+                raise ValueError(f"{name}={value!r} must be 2 positive numbers")
 
 
 Mount = FloatingMount | ArmMount
@@ -100,12 +116,16 @@ class MountBlueprint:
         wrist_body: the hand's root body, whose pose is the wrist pose tasks control.
         target_body: the mocap body the floating wrist is welded to (``None`` on an arm).
         arm: the arm's names (``None`` when floating).
+        cartesian_stiffness: the arm mount's wrist stiffness (N/m, N m/rad).
+        cartesian_damping: the arm mount's wrist damping (N s/m, N m s/rad).
     """
 
     kind: str
     wrist_body: str
     target_body: str | None = None
     arm: ArmBlueprint | None = None
+    cartesian_stiffness: tuple[float, float] | None = None
+    cartesian_damping: tuple[float, float] | None = None
 
 
 def _build_hand(hand: Hand, new_spec: Callable[[], mujoco.MjSpec]) -> tuple[mujoco.MjSpec, HandBlueprint]:
@@ -159,7 +179,18 @@ def attach_mounted_hand(
         base = world.add_frame(pos=list(mount.base_pos), quat=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
         base.attach_body(arm_spec.worldbody.first_body(), prefix, "")
         flange = scene.site(arm_blueprint.flange_site)
-        adapter = scene.body(arm_blueprint.links[-1]).add_frame(pos=list(flange.pos), quat=list(HAND_ADAPTER_QUAT))
-        adapter.attach_body(hand_spec.body("wrist"), prefix, "")
-        mount_blueprint = MountBlueprint("arm", f"{prefix}wrist", arm=arm_blueprint)
+        last_link = scene.body(arm_blueprint.links[-1])
+        bracket = last_link.add_frame(
+            pos=[flange.pos[0], flange.pos[1], flange.pos[2] + WRIST_BRACKET_DEPTH], quat=list(WRIST_BRACKET_QUAT)
+        )
+        bracket.attach_body(hand_spec.body("wrist"), prefix, "")
+        for link in arm_blueprint.links[-2:]:  # the bracket keeps the palm clear of the wrist links
+            scene.add_exclude(bodyname1=link, bodyname2=hand_blueprint.prefixed(prefix).palm_body)
+        mount_blueprint = MountBlueprint(
+            "arm",
+            f"{prefix}wrist",
+            arm=arm_blueprint,
+            cartesian_stiffness=tuple(mount.cartesian_stiffness),
+            cartesian_damping=tuple(mount.cartesian_damping),
+        )
     return hand_blueprint.prefixed(prefix), mount_blueprint

@@ -104,13 +104,21 @@ class DifferentialIK:
         return (vt.T * (sigma / (sigma**2 + damping))) @ u.T
 
     def step(self, q: np.ndarray, jac: np.ndarray, error: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Joint correction for a pose ``error`` and the pseudo-inverse used (``(n,)``, ``(n, 6)``)."""
+        """Joint correction that removes a pose ``error`` and the pseudo-inverse used.
+
+        Returns ``(dq, pinv)``: ``dq = J^+ e`` plus the null-space pull towards home,
+        clipped to ``max_correction``; ``pinv`` is ``(n, 6)``.
+        """
         pinv = self.pseudo_inverse(jac)
-        dq = pinv @ error
-        null = np.eye(len(q)) - pinv @ jac
-        dq += null @ (self.settings.null_gain * (self.home - q))
+        return self.limit(pinv @ error + self.null_motion(q, jac, pinv)), pinv
+
+    def null_motion(self, q: np.ndarray, jac: np.ndarray, pinv: np.ndarray) -> np.ndarray:
+        """The pull towards the home posture, projected into the Jacobian's null space."""
+        return (np.eye(len(q)) - pinv @ jac) @ (self.settings.null_gain * (self.home - q))
+
+    def limit(self, dq: np.ndarray) -> np.ndarray:
         limit = self.settings.max_correction
-        return np.clip(dq, -limit, limit), pinv
+        return np.clip(dq, -limit, limit)
 
     def clip(self, q: np.ndarray) -> np.ndarray:
         """Joint angles kept inside the ranges, ``limit_margin`` clear of each limit."""

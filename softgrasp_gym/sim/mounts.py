@@ -5,10 +5,21 @@ physics follows as a Cartesian impedance:
 
 * :class:`FloatingWrist`: the target is the mocap body the wrist is welded to; the weld's
   soft constraint does the rest inside ``mj_step``.
-* :class:`ArmWrist`: once per control step (70 Hz), damped-least-squares IK turns the
-  target into joint references ``q_ref = q + J^+ e`` (``e`` the wrist's pose error) and a
-  velocity feed-forward ``qdot_ref = J^+ v`` (``v`` the target's twist), which the joint
-  impedance actuators track inside ``mj_step`` with gravity compensation.
+* :class:`ArmWrist`: a Cartesian impedance realised through the joint impedance. Once per
+  control step (70 Hz) the wrist's pose error ``e`` becomes the wrench ``F = K_c e``
+  (``ArmMount.cartesian_stiffness``) and the joint references ``q_ref = q + K_q^-1 J^T F``
+  (plus a posture torque towards the home posture, projected to exert no wrench at the
+  wrist), so that the joint springs ``K_q``
+  push with exactly ``tau = J^T F``; the target's twist ``v`` becomes the velocity
+  reference ``qdot_ref = qdot + D_q^-1 J^T D_c (v - J qdot)``, so that the joint dampers
+  ``D_q`` push with ``J^T D_c (v - xdot)``: a Cartesian damper ``D_c``
+  (``ArmMount.cartesian_damping``) about the moving target. Between two updates the joint
+  springs and dampers act at their own (higher) gains, which keeps the loop stable.
+  The defaults match the floating wrist's measured stiffness (2.1 kN/m, 42 N m/rad with
+  the SoftHand), so the same actions press and comply alike on both mounts: with the
+  joints' own stiffness instead (``J^+ e`` references, 4-18 kN/m) the thumb pressed the
+  table with 150 N where the floating wrist presses 30 N, and top grasps failed in 5 of 10
+  seeds.
 
 The IK lives here, beside the floating weld, because it is the arm's Cartesian impedance:
 labels, scenarios and tasks read one wrist target and one wrist pose whatever the mount.
@@ -24,6 +35,7 @@ from softgrasp_gym.sim.ik import DifferentialIK, IKSettings, pose_error, quat_ra
 
 PLACE_TOLERANCE = (1e-4, 1e-3)  # m, rad: a placement the IK cannot reach closer is an error
 PLACE_ITERATIONS = 300
+NULL_STIFFNESS = 5.0  # N m/rad: the redundant joint motion is pulled towards the home posture
 
 
 class FloatingWrist:
@@ -57,6 +69,8 @@ class ArmWrist:
 
     def __init__(self, model: mujoco.MjModel, blueprint: MountBlueprint, settings: IKSettings | None = None) -> None:
         arm = blueprint.arm
+        self.cartesian_stiffness = np.repeat(np.asarray(blueprint.cartesian_stiffness, dtype=float), 3)
+        self.cartesian_damping = np.repeat(np.asarray(blueprint.cartesian_damping, dtype=float), 3)
         joints = [model.joint(name) for name in arm.joints]
         self.qpos_adr = np.array([int(j.qposadr[0]) for j in joints])
         self.dof_adr = np.array([int(j.dofadr[0]) for j in joints])
@@ -114,14 +128,23 @@ class ArmWrist:
         pos, quat = self._target
         jac = self.ik.jacobian(data)
         error = pose_error(data.xpos[self.body], data.xquat[self.body], pos, quat)
-        dq, pinv = self.ik.step(q, jac, error)
+        pinv = self.ik.pseudo_inverse(jac)
+        joint_stiffness = model.actuator_gainprm[self.position_actuators, 0]
+        # posture torque projected so that it exerts no wrench at the wrist: (I - J^T J^+T)
+        posture = NULL_STIFFNESS * (self.ik.home - q)
+        posture -= jac.T @ (pinv.T @ posture)
+        dq = self.ik.limit((jac.T @ (self.cartesian_stiffness * error) + posture) / joint_stiffness)
         twist = np.concatenate([(pos - self._previous[0]) / dt, quat_rate(quat, self._previous[1], dt)])
-        qdot = pinv @ twist
-        excess = float(np.max(np.abs(qdot) / self.max_velocity))
-        if excess > 1.0:
-            qdot /= excess
         self._previous = (pos, quat)
-        self.set_joint_reference(data, self.ik.clip(q + dq), qdot)
+        qdot = data.qvel[self.dof_adr]
+        # the joint dampers push with exactly J^T D_c (v - xdot) at the sampled state
+        joint_damping = model.actuator_gainprm[self.velocity_actuators, 0]
+        wrench = self.cartesian_damping * (twist - jac @ qdot)
+        qdot_ref = qdot + (jac.T @ wrench) / np.maximum(joint_damping, 1e-9)
+        excess = float(np.max(np.abs(qdot_ref) / self.max_velocity))
+        if excess > 1.0:
+            qdot_ref /= excess
+        self.set_joint_reference(data, self.ik.clip(q + dq), qdot_ref)
 
     # -- joint interface --------------------------------------------------------------------
     def joint_state(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:

@@ -15,10 +15,13 @@ Joint impedance presets (:data:`IMPEDANCE_PRESETS`):
 
 * ``chapter``: K = 1e3 N m/rad, D = 0.7 N m s/rad at every joint, the gains of the
   approach-primitives chapter (a KUKA LWR-IV). Nearly undamped on the proximal joints.
-* ``tracking`` (the default): libfranka's joint-impedance example stiffness
-  (600, 600, 600, 600, 250, 150, 50) with damping raised to about 0.7 of critical for the
-  links' inertia at the task's postures, so that wrist targets updated at 70 Hz are followed
-  within millimetres (``benchmarks/arm_tracking.py``).
+* ``tracking`` (the default): the stiffness of libfranka's default internal joint
+  impedance (``Robot::setJointImpedance``: 3000, 3000, 3000, 2500, 2500, 2000, 2000) with
+  damping about 0.7 of critical for the links' inertia (rotor inertia included) at the
+  tasks' postures, so that wrist targets updated at 70 Hz are followed within millimetres
+  (``benchmarks/arm_tracking.py``). libfranka's softer example gains (600 ... 50) let the
+  thumb's brush with the table push the hand 16 mm off its approach line, and the top
+  grasp then missed the cylinder.
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ PANDA_LINKS: tuple[LinkSpec, ...] = (
              (((0.0, 0.0, -0.02), (0.0, 0.0, 0.02), 0.055), ((0.0, 0.0, 0.0), (0.088, 0.0, 0.0), 0.05))),
     LinkSpec(0.088, 0.0, PI / 2, (-2.8973, 2.8973), 2.61, 12.0, 0.735522,
              (1.0517e-2, -4.252e-3, 6.1597e-2), (1.2516e-2, 1.0027e-2, 4.815e-3, -4.28e-4, -1.196e-3, -7.41e-4),
-             (((0.0, 0.0, -0.03), (0.0, 0.0, 0.08), 0.045),)),
+             (((0.0, 0.0, -0.03), (0.0, 0.0, 0.06), 0.045),)),
 )  # fmt: skip
 PANDA_BASE = (((0.0, 0.0, 0.0), (0.0, 0.0, 0.14), 0.09),)
 FLANGE_OFFSET = 0.107  # m along the last link's z
@@ -62,8 +65,8 @@ FLANGE_OFFSET = 0.107  # m along the last link's z
 IMPEDANCE_PRESETS: dict[str, JointImpedance] = {
     "chapter": JointImpedance(stiffness=(1e3,) * 7, damping=(0.7,) * 7),
     "tracking": JointImpedance(
-        stiffness=(600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0),
-        damping=(50.0, 50.0, 50.0, 40.0, 15.0, 10.0, 4.0),
+        stiffness=(3000.0, 3000.0, 3000.0, 2500.0, 2500.0, 2000.0, 2000.0),
+        damping=(100.0, 100.0, 60.0, 60.0, 25.0, 20.0, 20.0),
     ),
 }
 
@@ -80,7 +83,7 @@ class PandaSpec:
 
     impedance: str | JointImpedance = "tracking"
     armature: float = 0.1
-    home: tuple[float, ...] = (0.0, 0.3, 0.0, -1.9, 0.0, 2.2, 0.0)
+    home: tuple[float, ...] = (0.0, 0.65, 0.0, -2.0, 0.0, 2.6, 0.0)
 
     def __post_init__(self) -> None:
         if isinstance(self.impedance, str) and self.impedance not in IMPEDANCE_PRESETS:
