@@ -29,6 +29,7 @@ from softgrasp_gym.models.hands.base import Hand, HandBlueprint
 #: The hand's wrist frame in the flange frame: x = flange x, y = -flange y, z = -flange z.
 WRIST_BRACKET_QUAT = (0.0, 1.0, 0.0, 0.0)
 WRIST_BRACKET_DEPTH = 0.025  # m from the flange to the wrist origin, along the flange axis
+ARM_CONTROLS = ("cartesian", "joint")
 START_HEIGHT = 0.3  # m: where a mounted wrist is built, before a reset places it
 
 
@@ -53,6 +54,9 @@ class ArmMount:
             the floating wrist's (2.1 kN/m, 42 N m/rad measured with the SoftHand).
         cartesian_damping: (N s/m, N m s/rad) about the moving target, about critical for
             the arm's effective mass (~3 kg) and the wrist joints' rotor inertia (0.1 kg m^2).
+        control: ``"cartesian"`` (the impedance above, at the physics rate) or ``"joint"``
+            (IK to joint references at 70 Hz, tracked by the arm's joint impedance preset,
+            the chapter's controller); see :mod:`softgrasp_gym.sim.mounts`.
     """
 
     arm: str | object = "panda"
@@ -60,6 +64,7 @@ class ArmMount:
     base_yaw: float = 0.0
     cartesian_stiffness: tuple[float, float] = (2000.0, 40.0)
     cartesian_damping: tuple[float, float] = (150.0, 5.0)
+    control: str = "cartesian"
 
     kind = "arm"
 
@@ -69,6 +74,8 @@ class ArmMount:
             raise ValueError(f"base_pos={self.base_pos!r} must be 3 finite numbers (m)")
         if not math.isfinite(float(self.base_yaw)):
             raise ValueError(f"base_yaw={self.base_yaw!r} must be finite (rad)")
+        if self.control not in ARM_CONTROLS:
+            raise ValueError(f"unknown arm control {self.control!r}; expected one of {ARM_CONTROLS}")
         for name in ("cartesian_stiffness", "cartesian_damping"):
             value = getattr(self, name)
             if len(value) != 2 or not all(math.isfinite(float(v)) and v > 0 for v in value):
@@ -118,6 +125,7 @@ class MountBlueprint:
         arm: the arm's names (``None`` when floating).
         cartesian_stiffness: the arm mount's wrist stiffness (N/m, N m/rad).
         cartesian_damping: the arm mount's wrist damping (N s/m, N m s/rad).
+        control: the arm mount's control mode.
     """
 
     kind: str
@@ -126,6 +134,7 @@ class MountBlueprint:
     arm: ArmBlueprint | None = None
     cartesian_stiffness: tuple[float, float] | None = None
     cartesian_damping: tuple[float, float] | None = None
+    control: str = "cartesian"
 
 
 def _build_hand(hand: Hand, new_spec: Callable[[], mujoco.MjSpec]) -> tuple[mujoco.MjSpec, HandBlueprint]:
@@ -192,5 +201,6 @@ def attach_mounted_hand(
             arm=arm_blueprint,
             cartesian_stiffness=tuple(mount.cartesian_stiffness),
             cartesian_damping=tuple(mount.cartesian_damping),
+            control=mount.control,
         )
     return hand_blueprint.prefixed(prefix), mount_blueprint

@@ -91,6 +91,7 @@ class _Compiled:
     table_geom: int
     is_hand_geom: np.ndarray  # geom of any hand
     is_object_geom: np.ndarray  # geom of any object
+    arms: tuple[ArmWrist, ...]  # the hands' wrists that are on arms
 
 
 def _only(entities: Mapping, name: str | None, kind: str):
@@ -142,6 +143,7 @@ def _compile(manipulators, object_types: tuple[str, ...], layout: str, scene: Sc
         table_geom=model.geom(blueprint.table_geom).id,
         is_hand_geom=np.logical_or.reduce([h.handles.geom_to_part >= 0 for h in hands.values()]),
         is_object_geom=np.logical_or.reduce([o.is_geom for o in objects.values()]),
+        arms=tuple(h.wrist for h in hands.values() if isinstance(h.wrist, ArmWrist)),
     )
 
 
@@ -247,9 +249,16 @@ class GraspSimulation:
         c.data.qfrc_applied[:] = 0.0
         for perturbation in self.perturbations:
             perturbation.apply(self)
-        for hand in c.hands.values():
-            hand.wrist.update(c.model, c.data, self.control_dt)
-        mujoco.mj_step(c.model, c.data, nstep=self.scene.n_substeps)
+        n = self.scene.n_substeps
+        if c.arms:
+            for wrist in c.arms:
+                wrist.update(c.model, c.data, self.control_dt)
+            for _ in range(n):
+                for wrist in c.arms:
+                    wrist.substep(c.model, c.data, n)
+                mujoco.mj_step(c.model, c.data)
+        else:
+            mujoco.mj_step(c.model, c.data, nstep=n)
         self._contacts = {}
         warnings = c.data.warning
         if (

@@ -5,21 +5,25 @@ physics follows as a Cartesian impedance:
 
 * :class:`FloatingWrist`: the target is the mocap body the wrist is welded to; the weld's
   soft constraint does the rest inside ``mj_step``.
-* :class:`ArmWrist`: a Cartesian impedance realised through the joint impedance. Once per
-  control step (70 Hz) the wrist's pose error ``e`` becomes the wrench ``F = K_c e``
-  (``ArmMount.cartesian_stiffness``) and the joint references ``q_ref = q + K_q^-1 J^T F``
-  (plus a posture torque towards the home posture, projected to exert no wrench at the
-  wrist), so that the joint springs ``K_q``
-  push with exactly ``tau = J^T F``; the target's twist ``v`` becomes the velocity
-  reference ``qdot_ref = qdot + D_q^-1 J^T D_c (v - J qdot)``, so that the joint dampers
-  ``D_q`` push with ``J^T D_c (v - xdot)``: a Cartesian damper ``D_c``
-  (``ArmMount.cartesian_damping``) about the moving target. Between two updates the joint
-  springs and dampers act at their own (higher) gains, which keeps the loop stable.
-  The defaults match the floating wrist's measured stiffness (2.1 kN/m, 42 N m/rad with
-  the SoftHand), so the same actions press and comply alike on both mounts: with the
-  joints' own stiffness instead (``J^+ e`` references, 4-18 kN/m) the thumb pressed the
-  table with 150 N where the floating wrist presses 30 N, and top grasps failed in 5 of 10
-  seeds.
+* :class:`ArmWrist` with ``control="cartesian"`` (the default): a Cartesian impedance run
+  at the physics rate, as Franka's own 1 kHz torque loop runs. The 70 Hz target is
+  interpolated over the control period; before every physics step the wrench
+  ``F = K_c e + D_c (v - xdot)`` (``ArmMount.cartesian_stiffness`` / ``cartesian_damping``,
+  ``e`` the wrist's pose error, ``v`` the target's twist) and a posture torque towards the
+  home posture, projected to exert no wrench at the wrist, become joint references
+  ``q_ref = q + K_q^-1 (J^T F + posture)``, so that the joint springs ``K_q`` push with
+  exactly that torque; the joint impedance only acts within the step (which keeps the
+  integration stable) and its torque limits bound the sum. The defaults match the floating
+  wrist's measured stiffness (2.1 kN/m, 42 N m/rad with the SoftHand), so the same actions
+  press and comply alike on both mounts.
+* :class:`ArmWrist` with ``control="joint"``: the chapter's controller. Once per control
+  step, damped-least-squares IK turns the target into joint references ``q_ref = q + J^+ e``
+  and ``qdot_ref = J^+ v``, which the joint impedance (preset ``K``, ``D``) tracks with
+  gravity compensation. Its stiffness is the joints' (4-18 kN/m with the ``tracking``
+  preset): with it the SoftHand's thumb presses the table with 150 N where the floating
+  wrist presses 30 N, and the scripted top grasp holds the cylinder in fewer seeds.
+  Updating ``"cartesian"`` references only at 70 Hz would be as stiff between updates:
+  measured, 4 of 10 top grasps.
 
 The IK lives here, beside the floating weld, because it is the arm's Cartesian impedance:
 labels, scenarios and tasks read one wrist target and one wrist pose whatever the mount.
@@ -31,7 +35,7 @@ import mujoco
 import numpy as np
 
 from softgrasp_gym.models.mounts import MountBlueprint
-from softgrasp_gym.sim.ik import DifferentialIK, IKSettings, pose_error, quat_rate
+from softgrasp_gym.sim.ik import DifferentialIK, IKSettings, interpolate_quat, pose_error, quat_rate
 
 PLACE_TOLERANCE = (1e-4, 1e-3)  # m, rad: a placement the IK cannot reach closer is an error
 PLACE_ITERATIONS = 300
@@ -63,12 +67,16 @@ class FloatingWrist:
     def update(self, model: mujoco.MjModel, data: mujoco.MjData, dt: float) -> None:
         """Nothing to do: the weld follows the mocap target inside ``mj_step``."""
 
+    def substep(self, model: mujoco.MjModel, data: mujoco.MjData, n_substeps: int) -> None:
+        """Nothing to do (see :meth:`update`)."""
+
 
 class ArmWrist:
     """A wrist on an arm's flange, driven through differential IK and joint impedance."""
 
     def __init__(self, model: mujoco.MjModel, blueprint: MountBlueprint, settings: IKSettings | None = None) -> None:
         arm = blueprint.arm
+        self.control = blueprint.control
         self.cartesian_stiffness = np.repeat(np.asarray(blueprint.cartesian_stiffness, dtype=float), 3)
         self.cartesian_damping = np.repeat(np.asarray(blueprint.cartesian_damping, dtype=float), 3)
         joints = [model.joint(name) for name in arm.joints]
@@ -121,30 +129,57 @@ class ArmWrist:
         self._target = (np.asarray(pos, dtype=float).copy(), np.asarray(quat, dtype=float).copy())
 
     def update(self, model: mujoco.MjModel, data: mujoco.MjData, dt: float) -> None:
-        """Joint references for the current target; call once per control step, before stepping."""
+        """Start a control period towards the current target; call before its substeps.
+
+        ``"joint"`` control sets this period's joint references here; ``"cartesian"``
+        control only records the target's motion and the posture projector, and sets the
+        references at every substep (:meth:`substep`).
+        """
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         q = data.qpos[self.qpos_adr]
         pos, quat = self._target
         jac = self.ik.jacobian(data)
-        error = pose_error(data.xpos[self.body], data.xquat[self.body], pos, quat)
-        pinv = self.ik.pseudo_inverse(jac)
-        joint_stiffness = model.actuator_gainprm[self.position_actuators, 0]
-        # posture torque projected so that it exerts no wrench at the wrist: (I - J^T J^+T)
-        posture = NULL_STIFFNESS * (self.ik.home - q)
-        posture -= jac.T @ (pinv.T @ posture)
-        dq = self.ik.limit((jac.T @ (self.cartesian_stiffness * error) + posture) / joint_stiffness)
-        twist = np.concatenate([(pos - self._previous[0]) / dt, quat_rate(quat, self._previous[1], dt)])
+        self._start = self._previous
+        self._twist = np.concatenate([(pos - self._previous[0]) / dt, quat_rate(quat, self._previous[1], dt)])
         self._previous = (pos, quat)
+        if self.control == "joint":
+            error = pose_error(data.xpos[self.body], data.xquat[self.body], pos, quat)
+            dq, pinv = self.ik.step(q, jac, error)
+            qdot = pinv @ self._twist
+            excess = float(np.max(np.abs(qdot) / self.max_velocity))
+            if excess > 1.0:
+                qdot /= excess
+            self.set_joint_reference(data, q + dq, qdot)
+        else:
+            self._pinv = self.ik.pseudo_inverse(jac)
+            self._substep = 0
+
+    def substep(self, model: mujoco.MjModel, data: mujoco.MjData, n_substeps: int) -> None:
+        """``"cartesian"`` control: the impedance law for the next physics step.
+
+        The target moves linearly through the control period. The joint references are set
+        so that the joint springs push with ``tau = J^T (K_c e + D_c (v - xdot)) + posture``
+        at this state (kinematics of the latest step, one substep old); the joint dampers
+        only resist the change of speed within the substep.
+        """
+        if self.control != "cartesian":
+            return
+        self._substep += 1
+        fraction = self._substep / n_substeps
+        (start_pos, start_quat), (pos, quat) = self._start, self._previous
+        target_pos = start_pos + fraction * (pos - start_pos)
+        target_quat = interpolate_quat(start_quat, quat, fraction)
+        q = data.qpos[self.qpos_adr]
         qdot = data.qvel[self.dof_adr]
-        # the joint dampers push with exactly J^T D_c (v - xdot) at the sampled state
-        joint_damping = model.actuator_gainprm[self.velocity_actuators, 0]
-        wrench = self.cartesian_damping * (twist - jac @ qdot)
-        qdot_ref = qdot + (jac.T @ wrench) / np.maximum(joint_damping, 1e-9)
-        excess = float(np.max(np.abs(qdot_ref) / self.max_velocity))
-        if excess > 1.0:
-            qdot_ref /= excess
-        self.set_joint_reference(data, self.ik.clip(q + dq), qdot_ref)
+        jac = self.ik.jacobian(data)
+        error = pose_error(data.xpos[self.body], data.xquat[self.body], target_pos, target_quat)
+        wrench = self.cartesian_stiffness * error + self.cartesian_damping * (self._twist - jac @ qdot)
+        posture = NULL_STIFFNESS * (self.ik.home - q)
+        posture -= jac.T @ (self._pinv.T @ posture)  # (I - J^T J^+T): exerts no wrench at the wrist
+        torque = jac.T @ wrench + posture
+        stiffness = model.actuator_gainprm[self.position_actuators, 0]
+        self.set_joint_reference(data, q + torque / stiffness, qdot)
 
     # -- joint interface --------------------------------------------------------------------
     def joint_state(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
