@@ -53,18 +53,6 @@ def quat_rate(new: np.ndarray, old: np.ndarray, dt: float) -> np.ndarray:
     return omega
 
 
-def interpolate_quat(start: np.ndarray, end: np.ndarray, fraction: float) -> np.ndarray:
-    """The orientation ``fraction`` of the way from ``start`` to ``end`` (about a fixed axis)."""
-    rotvec = quat_rate(end, start, 1.0)
-    angle = float(np.linalg.norm(rotvec))
-    if angle < 1e-12:
-        return np.asarray(end, dtype=float).copy()
-    delta, out = np.empty(4), np.empty(4)
-    mujoco.mju_axisAngle2Quat(delta, rotvec / angle, fraction * angle)
-    mujoco.mju_mulQuat(out, delta, start)
-    return out
-
-
 class DifferentialIK:
     """Maps wrist-pose errors and twists of one body to joint motions of one serial chain.
 

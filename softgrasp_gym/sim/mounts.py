@@ -35,7 +35,7 @@ import mujoco
 import numpy as np
 
 from softgrasp_gym.models.mounts import MountBlueprint
-from softgrasp_gym.sim.ik import DifferentialIK, IKSettings, interpolate_quat, pose_error, quat_rate
+from softgrasp_gym.sim.ik import DifferentialIK, IKSettings, pose_error, quat_rate
 
 PLACE_TOLERANCE = (1e-4, 1e-3)  # m, rad: a placement the IK cannot reach closer is an error
 PLACE_ITERATIONS = 300
@@ -152,7 +152,17 @@ class ArmWrist:
                 qdot /= excess
             self.set_joint_reference(data, q + dq, qdot)
         else:
-            self._pinv = self.ik.pseudo_inverse(jac)
+            # what stays fixed over the period's substeps: the Jacobian (fresh kinematics),
+            # the posture torque projected by (I - J^T J^+T) so it exerts no wrench at the
+            # wrist, the joint stiffness, and the target's rotation as an axis and an angle
+            pinv = self.ik.pseudo_inverse(jac)
+            posture = NULL_STIFFNESS * (self.ik.home - q)
+            self._posture = posture - jac.T @ (pinv.T @ posture)
+            self._jac = jac.copy()
+            self._joint_stiffness = model.actuator_gainprm[self.position_actuators, 0].copy()
+            rotvec = self._twist[3:] * dt
+            angle = float(np.linalg.norm(rotvec))
+            self._rotation = (rotvec / angle if angle > 1e-12 else np.array([1.0, 0.0, 0.0]), angle)
             self._substep = 0
 
     def substep(self, model: mujoco.MjModel, data: mujoco.MjData, n_substeps: int) -> None:
@@ -160,26 +170,27 @@ class ArmWrist:
 
         The target moves linearly through the control period. The joint references are set
         so that the joint springs push with ``tau = J^T (K_c e + D_c (v - xdot)) + posture``
-        at this state (kinematics of the latest step, one substep old); the joint dampers
-        only resist the change of speed within the substep.
+        at this state (wrist pose of the latest step, one substep old; the Jacobian and the
+        posture torque of the period's start); the joint dampers only resist the change of
+        speed within the substep.
         """
         if self.control != "cartesian":
             return
         self._substep += 1
         fraction = self._substep / n_substeps
-        (start_pos, start_quat), (pos, quat) = self._start, self._previous
-        target_pos = start_pos + fraction * (pos - start_pos)
-        target_quat = interpolate_quat(start_quat, quat, fraction)
+        (start_pos, start_quat), (pos, _) = self._start, self._previous
+        axis, angle = self._rotation
+        delta, target_quat = np.empty(4), np.empty(4)
+        mujoco.mju_axisAngle2Quat(delta, axis, fraction * angle)
+        mujoco.mju_mulQuat(target_quat, delta, start_quat)
+        error = pose_error(data.xpos[self.body], data.xquat[self.body], start_pos + fraction * (pos - start_pos), target_quat)
         q = data.qpos[self.qpos_adr]
         qdot = data.qvel[self.dof_adr]
-        jac = self.ik.jacobian(data)
-        error = pose_error(data.xpos[self.body], data.xquat[self.body], target_pos, target_quat)
+        jac = self._jac
         wrench = self.cartesian_stiffness * error + self.cartesian_damping * (self._twist - jac @ qdot)
-        posture = NULL_STIFFNESS * (self.ik.home - q)
-        posture -= jac.T @ (self._pinv.T @ posture)  # (I - J^T J^+T): exerts no wrench at the wrist
-        torque = jac.T @ wrench + posture
-        stiffness = model.actuator_gainprm[self.position_actuators, 0]
-        self.set_joint_reference(data, q + torque / stiffness, qdot)
+        torque = jac.T @ wrench + self._posture
+        data.ctrl[self.position_actuators] = self.ik.clip(q + torque / self._joint_stiffness)
+        data.ctrl[self.velocity_actuators] = qdot
 
     # -- joint interface --------------------------------------------------------------------
     def joint_state(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
