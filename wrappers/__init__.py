@@ -29,6 +29,8 @@ Failure predictor (needs the ``train`` extra; imported on first use, see ``wrapp
   gamma=0.99)``: the ``"predictor"`` shaping term from the predicted failure risk.
 * :class:`VecFailurePredictor` ``(venv, predictor, observation=True, reward=False)``: both for
   an SB3 ``VecEnv``, one batched forward pass per vector step.
+* :class:`VectorFailurePredictor` ``(env, predictor, observation=True, reward=False)``: the same
+  for a Gymnasium ``VectorEnv`` (``gym.make_vec``, sync or async, any autoreset mode).
 
 Example::
 
@@ -49,6 +51,7 @@ _PREDICTOR_NAMES = (
     "FailurePredictorObservation",
     "FailurePredictorReward",
     "VecFailurePredictor",
+    "VectorFailurePredictor",
 )
 
 __all__ = ["DomainRandomization", "IMUWindow", "SensorDropout", "SensorLatency", "SensorNoise", *_PREDICTOR_NAMES]

@@ -18,6 +18,9 @@ decision the class probabilities read "success" with certainty (no evidence of a
   forward pass per vector step (the per-env wrappers' numbers, up to float rounding of
   batched matrix products); SB3's auto-reset is handled (``terminal_observation`` gets the
   features of the last step).
+* :class:`VectorFailurePredictor`: the same for a Gymnasium ``VectorEnv`` (``gym.make_vec``,
+  ``SyncVectorEnv``, ``AsyncVectorEnv``), in every autoreset mode, one batched forward pass
+  per vector step.
 
 ``predictor`` is a pretrained name (:func:`softgrasp_gym.predictor.load_pretrained`), a
 checkpoint directory (:func:`softgrasp_gym.predictor.load`) or a ``(model, config)`` pair.
@@ -326,3 +329,109 @@ class VecFailurePredictor(_vec_env_wrapper()):
             self.predictor.reset(done_idx)
             self._risk[done_idx] = 0.0
         return self._augment(obs, self.predictor.features()), rewards.astype(np.float32), dones, infos
+
+
+class VectorFailurePredictor(gym.vector.VectorWrapper):
+    """Batched predictor features and/or shaping for a Gymnasium ``VectorEnv`` (one forward per step).
+
+    The per-env wrappers' numbers over ``gym.make_vec`` / ``SyncVectorEnv`` / ``AsyncVectorEnv``
+    (up to float rounding of batched matrix products), in any of Gymnasium's autoreset modes:
+    ``NEXT_STEP`` (a sub-env's reset step restarts its predictor and adds no shaping term),
+    ``SAME_STEP`` (``infos["final_obs"]`` gets the features of the last step) and ``DISABLED``
+    (``reset(options={"reset_mask": m})`` restarts the masked predictors).
+
+    ``infos["predictor"]`` holds the batched ``probs``, ``risk``, ``triggered`` and
+    ``trigger_class``; the shaped term is ``infos["reward_terms"]["predictor"]``.
+
+    Args:
+        env: vector env of a ``Dict`` observation holding ``"imu"``.
+        predictor, observation, reward, weight, potential, gamma, mode, k, inference_rate:
+            as :class:`VecFailurePredictor`.
+    """
+
+    def __init__(self, env: gym.vector.VectorEnv, predictor: Any = DEFAULT_PREDICTOR, *, observation: bool = True,
+                 reward: bool = False, weight: float = 1.0, potential: bool = True, gamma: float = 0.99,
+                 mode: str = "windowed", k: int = 5, inference_rate: float = 5.0) -> None:
+        from gymnasium.vector import AutoresetMode
+        from gymnasium.vector.utils import batch_space
+
+        super().__init__(env)
+        if not (observation or reward):
+            raise ValueError("VectorFailurePredictor needs observation=True, reward=True or both")
+        _check_shaping(weight, gamma)
+        space = env.single_observation_space
+        if not isinstance(space, spaces.Dict) or "imu" not in space.spaces:
+            raise ValueError(f"expected a Dict observation space with an 'imu' entry, got {space}")
+        self.autoreset_mode = AutoresetMode(env.metadata.get("autoreset_mode", AutoresetMode.NEXT_STEP))
+        self.predictor = PredictorFeatures(predictor, env.num_envs, mode=mode, k=k, inference_rate=inference_rate)
+        self.predictor.check_env_space(space["imu"])
+        if observation:
+            clash = sorted(set(FEATURE_KEYS) & set(space.spaces))
+            if clash:
+                raise ValueError(f"the observation already has {clash}: wrap with one predictor observation only")
+            self.single_observation_space = spaces.Dict({**space.spaces, **self.predictor.spaces()})
+            self.observation_space = batch_space(self.single_observation_space, env.num_envs)
+        self.observation, self.reward = observation, reward
+        self.weight, self.potential, self.gamma = float(weight), bool(potential), float(gamma)
+        self._risk = np.zeros(env.num_envs)
+        self._restart = np.zeros(env.num_envs, dtype=bool)  # NEXT_STEP: reset by the coming step
+
+    def _augment(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return {**obs, **self.predictor.features()} if self.observation else obs
+
+    def _info(self, infos: dict[str, Any]) -> dict[str, Any]:
+        if not self.observation:
+            return infos
+        p, every = self.predictor, np.ones(self.num_envs, dtype=bool)
+        classes = np.array([p.classes[c] if c >= 0 else None for c in p.trigger_class], dtype=object)
+        batch = {"probs": p.probs.copy(), "risk": p.risk(), "triggered": p.triggered.copy(), "trigger_class": classes}
+        return {**infos, "predictor": {**batch, **{f"_{key}": every for key in batch}}, "_predictor": every}
+
+    def reset(self, *, seed: Any = None, options: dict[str, Any] | None = None):
+        mask = (options or {}).get("reset_mask")  # read first: the vector env pops it
+        obs, infos = self.env.reset(seed=seed, options=options)
+        idx = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
+        self.predictor.reset(idx)
+        self._risk[idx] = 0.0
+        self._restart[idx] = False
+        return self._augment(obs), self._info(infos)
+
+    def step(self, actions):
+        from gymnasium.vector import AutoresetMode
+
+        obs, rewards, terminations, truncations, infos = self.env.step(actions)
+        done = np.logical_or(terminations, truncations)
+        same_step = self.autoreset_mode == AutoresetMode.SAME_STEP
+        newest = np.array(obs["imu"][:, -1], dtype=np.float32)
+        if same_step:
+            for i in np.flatnonzero(done):
+                newest[i] = infos["final_obs"][i]["imu"][-1]
+        self.predictor.push(newest)
+        restarted = np.flatnonzero(self._restart)
+        self.predictor.reset(restarted)  # a NEXT_STEP reset step: the per-env wrappers push nothing
+        risk = self.predictor.risk()
+        live = ~self._restart
+        rewards = np.asarray(rewards, dtype=np.float64).copy()
+        if self.reward:
+            terms = np.zeros(self.num_envs)
+            for i in np.flatnonzero(live):
+                terms[i] = shaping(self._risk[i], float(risk[i]), bool(terminations[i]),
+                                   weight=self.weight, potential=self.potential, gamma=self.gamma)
+            rewards += terms
+            reward_terms = dict(infos.get("reward_terms", {}))
+            reward_terms["predictor"], reward_terms["_predictor"] = terms, live.copy()
+            infos = {**infos, "reward_terms": reward_terms, "_reward_terms": infos.get("_reward_terms", live) | live}
+        self._risk = risk.copy()
+        self._risk[restarted] = 0.0
+        if same_step and self.observation and done.any():
+            features = self.predictor.features()
+            final = np.array(infos["final_obs"], dtype=object)
+            for i in np.flatnonzero(done):
+                final[i] = {**final[i], **{key: value[i] for key, value in features.items()}}
+            infos = {**infos, "final_obs": final}
+        if same_step:
+            self.predictor.reset(np.flatnonzero(done))
+            self._risk[done] = 0.0
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            self._restart = done.copy()
+        return self._augment(obs), rewards, terminations, truncations, self._info(infos)
