@@ -24,6 +24,7 @@ import numpy as np
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.envs import task_ids
+from softgrasp_gym.models.arms import ARMS
 from softgrasp_gym.models.hands import HANDS, make_hand
 
 #: (substring of the warning message, why it is allowed). Anything else a checker warns
@@ -58,12 +59,18 @@ def hand_layouts(hand: str) -> tuple[str, ...]:
     return tuple(make_hand(hand).build(wrist, spec).imu_sites)
 
 
+def mounts() -> tuple[str, ...]:
+    """Every mount a task takes by name: the floating wrist and each registered arm."""
+    return ("floating", *sorted(ARMS))
+
+
 def registry_cases() -> Iterator[tuple[str, dict[str, Any]]]:
-    """Yield ``(env_id, options)`` for every task x hand x IMU layout of that hand."""
+    """Yield ``(env_id, options)`` for every task x hand x IMU layout of that hand x mount."""
     for env_id in task_ids():
         for hand in sorted(HANDS):
             for layout in hand_layouts(hand):
-                yield env_id, {"hand": hand, "imu_layout": layout}
+                for mount in mounts():
+                    yield env_id, {"hand": hand, "imu_layout": layout, "mount": mount}
 
 
 def case_id(env_id: str, options: Mapping[str, Any]) -> str:

@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from softgrasp_gym.envs import task_ids  # noqa: E402
-from softgrasp_gym.envs.base import RENDER_SIZE  # noqa: E402
+from softgrasp_gym.envs.adapter import RENDER_SIZE  # noqa: E402
 from softgrasp_gym.models.hands import HANDS  # noqa: E402
 from softgrasp_gym.sensors.imu import LAYOUTS  # noqa: E402
 from softgrasp_gym.testing import (  # noqa: E402
@@ -28,6 +28,7 @@ from softgrasp_gym.testing import (  # noqa: E402
     check_determinism,
     check_registered_env,
     hand_layouts,
+    mounts,
     registry_cases,
     rollout,
 )
@@ -66,6 +67,7 @@ def test_registry_cases_cover_every_task_hand_and_layout():
     assert {o["hand"] for _, o in CASES} == set(HANDS)
     expected = {(t, h, lay) for t in task_ids() for h in HANDS for lay in hand_layouts(h)}
     assert {(t, o["hand"], o["imu_layout"]) for t, o in CASES} == expected
+    assert {o["mount"] for _, o in CASES} == set(mounts())
     assert set(hand_layouts("softhand")) == {"arapi16", "averta17"}
 
 

@@ -13,7 +13,7 @@ import pytest
 
 import softgrasp_gym  # noqa: F401  (registers the envs)
 import softgrasp_gym.models.objects as objects_module
-from softgrasp_gym.agents.scripted import TALL_OBJECT_HEIGHT, ScriptedGrasp, grasp_for
+from softgrasp_gym.controllers.scripted import TALL_OBJECT_HEIGHT, ScriptedGrasp, grasp_for
 from softgrasp_gym.models.objects import OBJECT_GROUPS, OBJECTS, build_object, resolve_objects
 
 EVERYDAY = OBJECT_GROUPS["everyday"]

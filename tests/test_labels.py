@@ -25,7 +25,7 @@ def run(scenario="none", seed=0, grasp="lateral", obj="cylinder_rough", steps=50
         assert "physics_error" not in info
         phases.append(info["labels"]["phase"])
     touching, on_table = env.sim.contacts()
-    return env.labeler.finish(bool(touching.any()) and not on_table), phases, info
+    return env.task.labeler.finish(bool(touching.any()) and not on_table), phases, info
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -77,7 +77,7 @@ def test_the_second_arm_pulls_horizontally_along_its_direction_after_lift_off():
     forces = []
     for _ in range(400):
         obs, _, _, _, info = env.step(policy(obs))
-        body = env.sim._require().object_body
+        body = env.sim.object_body()
         forces.append(env.sim.data.xfrc_applied[body, :3].copy())
     forces = np.array(forces)
     assert pull.clock.lift_time is not None

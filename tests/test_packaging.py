@@ -25,7 +25,11 @@ def test_wheel_has_one_top_level_name(tmp_path):
     assert top - dist_info == {"softgrasp_gym"}
     assert "softgrasp_gym/agents/__init__.py" in names
     assert "softgrasp_gym/wrappers/__init__.py" in names
-    assert "softgrasp_gym/agents/scripted.py" in names
+    assert "softgrasp_gym/agents/baselines.py" in names
+    # every module of the source tree (agents/ and wrappers/ through their links) is packaged
+    sources = {f"softgrasp_gym/{p.relative_to(ROOT / 'softgrasp_gym').as_posix()}"
+               for p in (ROOT / "softgrasp_gym").rglob("*.py") if "__pycache__" not in p.parts}  # fmt: skip
+    assert sources <= set(names), sorted(sources - set(names))
     assert "softgrasp_gym/agents/hyperparams/ppo.yml" in names
     assert "softgrasp_gym/predictor/weights/MODEL_CARD.md" in names  # the shipped weights travel too
     assert "softgrasp_gym/leaderboard_schema.json" in names  # the results JSON Schema
@@ -45,5 +49,21 @@ def test_wrappers_and_agents_import_inside_the_namespace():
     import softgrasp_gym.agents
     import softgrasp_gym.wrappers
 
-    assert pathlib.Path(softgrasp_gym.agents.__file__).parent == ROOT / "agents"
-    assert pathlib.Path(softgrasp_gym.wrappers.__file__).parent == ROOT / "wrappers"
+    assert pathlib.Path(softgrasp_gym.agents.__file__).resolve().parent == ROOT / "agents"
+    assert pathlib.Path(softgrasp_gym.wrappers.__file__).resolve().parent == ROOT / "wrappers"
+
+
+def test_a_plain_checkout_imports_the_same_names(tmp_path):
+    """Without installing: ``softgrasp_gym.agents`` / ``.wrappers`` resolve from the source tree."""
+    code = (
+        "import sys; sys.path.insert(0, sys.argv[1]); "
+        "import softgrasp_gym.agents, softgrasp_gym.wrappers, softgrasp_gym.controllers; "
+        "print(softgrasp_gym.agents.__file__); print(softgrasp_gym.wrappers.__file__)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-S", "-c", code, str(ROOT)], capture_output=True, text=True, cwd=tmp_path,
+        env={"PYTHONPATH": ":".join(p for p in sys.path if "site-packages" in p)},
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    agents, wrappers = (pathlib.Path(line).resolve().parent for line in out.stdout.split())
+    assert (agents, wrappers) == (ROOT / "agents", ROOT / "wrappers")

@@ -17,7 +17,7 @@ import pytest
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.agents import ScriptedGrasp, grasp_for
-from softgrasp_gym.envs.grasp_lift import LIFT_TARGET
+from softgrasp_gym.tasks.grasp_lift import LIFT_TARGET
 from softgrasp_gym.models.hands import HANDS
 from softgrasp_gym.models.scene import IMU_RATE_HZ, SceneSpec, build_scene
 from softgrasp_gym.sensors.imu import LAYOUTS
@@ -42,9 +42,10 @@ class Scene:
         self.d = mujoco.MjData(self.m)
         self.h = self.bp.hand.bind(self.m)
         m = self.m
-        self.wrist = m.body(self.bp.wrist_body).id
+        mount = self.bp.manipulator().mount
+        self.wrist = m.body(mount.wrist_body).id
         self.wrist_qadr = m.jnt_qposadr[m.body_jntadr[self.wrist]]
-        self.mocap = int(m.body_mocapid[m.body(self.bp.wrist_target).id])
+        self.mocap = int(m.body_mocapid[m.body(mount.target_body).id])
         self.weld = [
             i
             for i in range(m.neq)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
-from softgrasp_gym.agents.scripted import ScriptedGrasp, grasp_for
+from softgrasp_gym.controllers.scripted import ScriptedGrasp, grasp_for
 from softgrasp_gym.models.hands import HANDS, make_hand
 from softgrasp_gym.models.hands.rbo import CHAINS, RBOHand, RBOHandSpec
 from softgrasp_gym.models.scene import SceneSpec

@@ -42,7 +42,7 @@ def test_defaults_and_spaces():
 def test_episode_starts_from_a_lifted_settled_grasp():
     env = gym.make(ENV_ID, scenario="none").unwrapped
     obs, info = env.reset(seed=0)
-    assert info["draws"] == 1 and env._lifted_at_start
+    assert info["draws"] == 1 and info["lifted_at_start"]
     touching, on_table = env.sim.contacts()
     assert touching.sum() >= 3 and not on_table
     assert info["labels"]["phase"] in ("lifting", "holding")

@@ -189,15 +189,15 @@ def test_noise_off_is_identity_and_on_adds_noise():
 
 
 def hand_params(env):
-    c = env.unwrapped.sim._require()
-    joints = np.unique(c.model.dof_jntid[c.hand.dof_adr])
-    m = c.model
+    sim = env.unwrapped.sim
+    m, dofs, body = sim.model, sim.hand_dofs(), sim.object_body()
+    joints = np.unique(m.dof_jntid[dofs])
     return (
-        float(m.body_mass[c.object_body]),
-        m.body_inertia[c.object_body].copy(),
-        m.geom_friction[c.object_geoms, 0].copy(),
+        float(m.body_mass[body]),
+        m.body_inertia[body].copy(),
+        m.geom_friction[sim.object_geoms(), 0].copy(),
         m.jnt_stiffness[joints].copy(),
-        m.dof_damping[c.hand.dof_adr].copy(),
+        m.dof_damping[dofs].copy(),
     )
 
 
@@ -216,9 +216,9 @@ def test_randomization_applied_in_range_and_not_accumulating():
         for name, (lo, hi) in DR_RANGES.items():
             assert lo <= f[name] <= hi
         mass, inertia, friction, stiffness, damping = hand_params(env)
-        c = env.unwrapped.sim._require()
+        base = env.unwrapped.sim.compiled(info["object"]).objects["object"]
         np.testing.assert_allclose(mass, info["mass"] * f["mass_scale"], rtol=1e-12)
-        np.testing.assert_allclose(inertia, c.base_inertia * mass / c.base_mass, rtol=1e-12)
+        np.testing.assert_allclose(inertia, base.base_inertia * mass / base.base_mass, rtol=1e-12)
         np.testing.assert_allclose(friction, info["friction"] * f["friction_scale"], rtol=1e-12)
         np.testing.assert_allclose(stiffness, stiffness0 * f["stiffness_scale"], rtol=1e-12)
         np.testing.assert_allclose(damping, damping0 * f["damping_scale"], rtol=1e-12)

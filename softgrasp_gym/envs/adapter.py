@@ -61,6 +61,11 @@ class SoftGraspEnv(gym.Env):
         return self.control_dt
 
     @property
+    def reward_terms(self) -> tuple[str, ...]:
+        """Names of the reward terms, as in ``info["reward_terms"]``."""
+        return self.task.reward_terms
+
+    @property
     def model(self) -> mujoco.MjModel:
         """The current episode's compiled model (one is cached per object)."""
         return self.sim.model

@@ -224,6 +224,7 @@ class GraspSimulation:
             hand.wrist.place(m, d, np.asarray(pos, dtype=float), np.asarray(quat, dtype=float))
         # let the fingers and the objects settle under gravity before the first sample
         mujoco.mj_step(m, d, nstep=round(SETTLE_TIME / m.opt.timestep))
+        self._check_finite(c, "while the scene settled at reset")
         d.time = 0.0
         mujoco.mj_forward(m, d)
         self._contacts = {}
@@ -260,16 +261,7 @@ class GraspSimulation:
         else:
             mujoco.mj_step(c.model, c.data, nstep=n)
         self._contacts = {}
-        warnings = c.data.warning
-        if (
-            warnings[mujoco.mjtWarning.mjWARN_BADQACC].number
-            or not np.isfinite(c.data.qpos).all()
-            or not np.isfinite(c.data.qvel).all()
-        ):
-            raise PhysicsError(
-                f"simulation diverged at t={c.data.time:.4f} s "
-                f"(bad qacc warnings: {warnings[mujoco.mjtWarning.mjWARN_BADQACC].number})"
-            )
+        self._check_finite(c, f"at t={c.data.time:.4f} s")
         for name, obj in c.objects.items():
             velocity = c.data.qvel[obj.dof : obj.dof + 6]
             speed, spin = float(np.linalg.norm(velocity[:3])), float(np.linalg.norm(velocity[3:]))
@@ -281,6 +273,13 @@ class GraspSimulation:
         for glove in self.gloves.values():
             glove.sample(c.data)
         self.n_samples += 1
+
+    @staticmethod
+    def _check_finite(c: _Compiled, when: str) -> None:
+        """PhysicsError on MuJoCo's bad-acceleration warning or a non-finite state."""
+        bad = c.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        if bad or not np.isfinite(c.data.qpos).all() or not np.isfinite(c.data.qvel).all():
+            raise PhysicsError(f"simulation diverged {when} (bad qacc warnings: {bad})")
 
     def _require(self) -> _Compiled:
         if self._current is None:

@@ -90,6 +90,7 @@ class ArmWrist:
         self.ik = DifferentialIK(model, self.body, self.dof_adr, self.ranges, np.asarray(arm.home), settings)
         self._target = (np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
         self._previous = self._target
+        self._joint_command: tuple[np.ndarray, np.ndarray] | None = None
 
     # -- reset ----------------------------------------------------------------------------
     def place(self, model: mujoco.MjModel, data: mujoco.MjData, pos: np.ndarray, quat: np.ndarray) -> None:
@@ -118,6 +119,7 @@ class ArmWrist:
             )
         data.qpos[self.qpos_adr] = q
         data.qvel[self.dof_adr] = 0.0
+        self._joint_command = None
         self.set_joint_reference(data, q, np.zeros_like(q))
         self._target = self._previous = (np.asarray(pos, dtype=float).copy(), np.asarray(quat, dtype=float).copy())
 
@@ -126,7 +128,15 @@ class ArmWrist:
         return self._target[0].copy(), self._target[1].copy()
 
     def set_target(self, data: mujoco.MjData, pos: np.ndarray, quat: np.ndarray) -> None:
+        """Follow a wrist pose (ends a :meth:`command_joints` hold)."""
         self._target = (np.asarray(pos, dtype=float).copy(), np.asarray(quat, dtype=float).copy())
+        self._joint_command = None
+
+    def command_joints(self, q: np.ndarray, qdot: np.ndarray | None = None) -> None:
+        """Hold joint references (rad, rad/s; ``q`` clipped inside the ranges) instead of a
+        wrist target, until the next :meth:`set_target` (e.g. a second arm at its home pose)."""
+        q = self.ik.clip(np.asarray(q, dtype=float))
+        self._joint_command = (q, np.zeros_like(q) if qdot is None else np.asarray(qdot, dtype=float))
 
     def update(self, model: mujoco.MjModel, data: mujoco.MjData, dt: float) -> None:
         """Start a control period towards the current target; call before its substeps.
@@ -135,6 +145,9 @@ class ArmWrist:
         control only records the target's motion and the posture projector, and sets the
         references at every substep (:meth:`substep`).
         """
+        if self._joint_command is not None:
+            self.set_joint_reference(data, *self._joint_command)
+            return
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         q = data.qpos[self.qpos_adr]
@@ -174,7 +187,7 @@ class ArmWrist:
         posture torque of the period's start); the joint dampers only resist the change of
         speed within the substep.
         """
-        if self.control != "cartesian":
+        if self.control != "cartesian" or self._joint_command is not None:
             return
         self._substep += 1
         fraction = self._substep / n_substeps

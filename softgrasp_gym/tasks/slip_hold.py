@@ -191,6 +191,7 @@ class SlipHold(Task):
             draws += 1
         self._draws = draws
         self.episode["draws"] = draws
+        self.episode["lifted_at_start"] = self._lifted_at_start
 
     def initial_wrist(self, object_name: str, rng: np.random.Generator) -> dict[str, Any]:
         return GraspLift.initial_wrist(self, object_name, rng)  # the same start as GraspLift-v0

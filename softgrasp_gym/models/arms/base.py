@@ -27,6 +27,9 @@ from typing import Protocol
 import mujoco
 
 
+JOINT_LIMIT_TIMECONST = 0.005  # s
+
+
 @dataclasses.dataclass(frozen=True)
 class LinkSpec:
     """One link: DH row of the joint that moves it, limits, inertial and collision capsules.
@@ -164,6 +167,10 @@ def build_serial_arm(
             actfrcrange=[-link.max_torque, link.max_torque],
         )
         joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        # a hard stop, as the robot's brakes and end stops are: the fastest limit response
+        # the integration allows (twice the timestep of 70 Hz x 7 substeps) and a stiff impedance
+        joint.solref_limit = [JOINT_LIMIT_TIMECONST, 1.0]
+        joint.solimp_limit = [0.99, 0.999, 0.001, 0.5, 2.0]
         joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
         joint.actgravcomp = True
         add_capsules(body, link.capsules, f"link{i}")
