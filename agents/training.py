@@ -13,6 +13,12 @@ installed and a progress bar when ``tqdm`` and ``rich`` are. It writes into ``ou
 
 Everything is seeded from ``seed``: SB3's ``set_random_seed`` (Python, numpy, torch), the
 training envs (``seed + i``) and the evaluation env (``seed + 10_000``).
+
+:func:`train_seeds` trains one run per seed into ``out/seed-<seed>/``, the seeds in parallel
+on a local process pool or a Ray cluster (:mod:`softgrasp_gym.parallel`); a run depends
+only on its seed, so every backend gives the same models. A killed multi-seed run resumes:
+finished seeds are kept, an unfinished one restarts from scratch (SB3 checkpoints do not
+hold the random state a bit-identical continuation needs).
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ import dataclasses
 import importlib.util
 import json
 import pathlib
+import shutil
 import sys
 import time
 from typing import Any, Callable
@@ -114,6 +121,7 @@ def train(
     eval_episodes: int = EVAL_EPISODES,
     progress_bar: bool | None = None,
     arguments: dict[str, Any] | None = None,
+    command: list[str] | None = None,
     log: Callable[[str], None] = print,
 ) -> pathlib.Path:
     """Train and save; returns the path of ``model.zip``.
@@ -130,6 +138,7 @@ def train(
         eval_episodes: episodes per evaluation of the ``EvalCallback``.
         progress_bar: SB3's progress bar (default: when ``tqdm`` and ``rich`` are installed).
         arguments: the caller's parsed arguments, recorded in ``run.json``.
+        command: the command line recorded in ``run.json`` (default ``sys.argv``).
 
     Raises:
         ValueError: unknown algorithm, env id or hyper-parameter, or an existing run.
@@ -181,7 +190,7 @@ def train(
         "hyperparams": dataclasses.asdict(hp),
         "observation": dataclasses.asdict(setup),
         "arguments": arguments or {},
-        "command": sys.argv,
+        "command": sys.argv if command is None else list(command),
         "versions": versions(),
         "tensorboard": tensorboard,
     }
@@ -196,3 +205,86 @@ def train(
     _write_json(out / "run.json", {**record, "status": "done", "train_seconds": seconds, "steps_per_second": budget / seconds})
     log(f"trained {algo} on {env_id} for {budget} steps in {seconds:.0f} s ({budget / seconds:.0f} steps/s): {out / 'model.zip'}")
     return out / "model.zip"
+
+
+SEED_DIR = "seed-{seed}"
+
+
+def _run_status(run: pathlib.Path) -> str | None:
+    """``"done"`` or ``"training"`` from a run directory's ``run.json``; None without one."""
+    try:
+        return json.loads((run / "run.json").read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def _train_seed(algo: str, env_id: str, seed: int, out: str, options: dict[str, Any]) -> tuple[int, str, float]:
+    """One seed of :func:`train_seeds` (runs in a worker): seed, model path, steps/s."""
+    path = train(algo, env_id, seed, out, progress_bar=False, log=lambda _: None, **options)
+    return seed, str(path), float(json.loads((pathlib.Path(out) / "run.json").read_text())["steps_per_second"])
+
+
+def train_seeds(
+    algo: str,
+    env_id: str,
+    seeds: list[int],
+    out: str | pathlib.Path,
+    *,
+    backend: str = "local",
+    workers: int = 1,
+    address: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+    **options: Any,
+) -> list[pathlib.Path]:
+    """Train ``algo`` once per seed into ``out/seed-<seed>/``; returns the ``model.zip`` paths.
+
+    Args:
+        algo, env_id: as :func:`train`.
+        seeds: distinct seeds, one run each.
+        out: parent directory of the runs.
+        backend, workers, address: where the seeds run (:func:`softgrasp_gym.parallel.run_tasks`).
+        resume: keep the seeds already trained (``run.json`` status ``done``) and restart the
+            unfinished ones; without it any existing run directory is an error.
+        progress: a progress bar over the seeds (the runs' own bars are off).
+        options: :func:`train`'s keyword arguments (``timesteps``, ``predictor``,
+            ``env_options``, ``hyperparams_path``, ``eval_episodes``, ``arguments``, ``command``).
+
+    Raises:
+        ValueError: no or repeated seeds, bad backend settings, unknown algorithm, env id or
+            hyper-parameters, or existing runs without ``resume``; all before any training.
+    """
+    from softgrasp_gym.parallel import check_backend, run_tasks
+
+    if not seeds or len(set(seeds)) != len(seeds):
+        raise ValueError(f"seeds must be distinct and at least one, got {seeds!r}")
+    check_backend(backend, workers, address)
+    if algo not in algorithms():
+        raise ValueError(f"unknown algorithm {algo!r}; expected one of {sorted(algorithms())}")
+    check_env_id(env_id)
+    load_hyperparams(algo, env_id, options.get("hyperparams_path"))
+    out = pathlib.Path(out)
+    todo, restart = [], []
+    for seed in seeds:
+        run = out / SEED_DIR.format(seed=seed)
+        status = _run_status(run)
+        if run.exists() and any(run.iterdir()):
+            if not resume:
+                raise ValueError(f"{run} already exists; pass --resume to keep finished seeds, or choose another --out")
+            if status == "done" and (run / "model.zip").is_file():
+                continue
+            if status is None:
+                raise ValueError(f"{run} is not a softgrasp train run (no readable run.json); move it away to resume")
+            restart.append(run)
+        todo.append(seed)
+    for run in restart:  # unfinished: restarted from scratch, bit-identical to an uninterrupted run
+        shutil.rmtree(run)
+    options = {**options, "command": options.get("command", sys.argv)}
+    calls = [(algo, env_id, seed, str(out / SEED_DIR.format(seed=seed)), options) for seed in todo]
+    if len(todo) < len(seeds):
+        log(f"resuming: {len(seeds) - len(todo)} of {len(seeds)} seeds already trained")
+    for _, (seed, path, speed) in run_tasks(_train_seed, calls, backend=backend, workers=workers, address=address,
+                                            progress=progress, desc=f"{algo} seeds", unit="seed"):
+        log(f"seed {seed}: {path} ({speed:.0f} steps/s)")
+    return [out / SEED_DIR.format(seed=seed) / "model.zip" for seed in seeds]

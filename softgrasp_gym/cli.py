@@ -39,7 +39,10 @@ def _add_agent_parsers(sub) -> None:
     train = sub.add_parser("train", help="train an SB3 agent (hyper-parameters from agents/hyperparams/<algo>.yml)")
     train.add_argument("--algo", required=True, choices=("ppo", "sac"))
     train.add_argument("--env", required=True, help="env id, e.g. softgrasp/SlipHold-v0")
-    train.add_argument("--seed", type=seed, default=0, help="in [0, 2**32)")
+    seeds = train.add_mutually_exclusive_group()
+    seeds.add_argument("--seed", type=seed, default=0, help="in [0, 2**32)")
+    seeds.add_argument("--seeds", type=seed, nargs="+", default=None, metavar="SEED",
+                       help="train one run per seed into OUT/seed-<SEED>/, in parallel (see --backend)")
     train.add_argument("--timesteps", type=positive_int, default=None, help="default: the hyper-parameters' n_timesteps")
     train.add_argument("--out", type=pathlib.Path, required=True, help="run directory (model.zip, run.json, ...)")
     train.add_argument("--predictor-observation", nargs="?", const="default", default=None, metavar="PREDICTOR",
@@ -48,6 +51,8 @@ def _add_agent_parsers(sub) -> None:
     train.add_argument("--hyperparams", type=pathlib.Path, default=None, help="YAML file instead of the shipped one")
     train.add_argument("--eval-episodes", type=positive_int, default=5, help="episodes per evaluation callback")
     train.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _add_backend_arguments(train, "seeds (with --seeds)")
+    train.add_argument("--resume", action="store_true", help="with --seeds: keep finished seeds, restart the others")
     evaluate = sub.add_parser("evaluate", help="success, drop and crush rates, mean effort, episodes/s of a policy")
     evaluate.add_argument("--policy", required=True,
                           help="random | no_reaction | max_grip | predictor_trigger | a safe policy DIR "
@@ -76,10 +81,28 @@ def _add_agent_parsers(sub) -> None:
     run.add_argument("--predictor", default=None)
     run.add_argument("--root", type=pathlib.Path, default=pathlib.Path("leaderboards"))
     run.add_argument("--episodes", type=positive_int, default=None, help="override the spec's count (smoke tests)")
+    _add_backend_arguments(run, "episode chunks")
+    run.add_argument("--resume", action="store_true", help="continue a killed run from its finished episode chunks")
+    run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     render = bsub.add_parser("render", help="write leaderboards/README.md (and a web site) from every results file")
     render.add_argument("--root", type=pathlib.Path, default=pathlib.Path("leaderboards"))
     render.add_argument("--html", type=pathlib.Path, default=None, metavar="DIR",
                         help="also write the static web site (one sortable page per task) into DIR")
+
+
+def _add_backend_arguments(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--backend``, ``--workers``, ``--address`` (:mod:`softgrasp_gym.parallel`)."""
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help=f"where the {what} run: local processes (default) or a Ray cluster (the ray extra)")
+    parser.add_argument("--workers", type=positive_int, default=1, help="local processes (default 1)")
+    parser.add_argument("--address", default=None,
+                        help="with --backend ray: the cluster (auto or HOST:PORT; default: a new local instance)")
+
+
+def _check_backend(args) -> None:
+    from softgrasp_gym.parallel import check_backend
+
+    check_backend(args.backend, args.workers, args.address)
 
 
 def _predictor_name(value: str | None) -> str | None:
@@ -93,15 +116,20 @@ def _predictor_name(value: str | None) -> str | None:
 def _run_agents(args) -> int:
     """Run ``train``, ``evaluate``, ``export-policy`` or ``leaderboard``; outputs are checked before any work."""
     if args.command == "train":
-        from softgrasp_gym.agents.training import train
+        from softgrasp_gym.agents.training import train, train_seeds
 
         check_writable(args.out, directory=True)
-
-        train(args.algo, args.env, args.seed, args.out, timesteps=args.timesteps,
-              predictor=_predictor_name(args.predictor_observation), env_options=args.env_options,
-              hyperparams_path=args.hyperparams, eval_episodes=args.eval_episodes,
-              progress_bar=False if args.no_progress else None,
-              arguments={k: str(v) if isinstance(v, pathlib.Path) else v for k, v in vars(args).items()})
+        _check_backend(args)
+        options = dict(timesteps=args.timesteps, predictor=_predictor_name(args.predictor_observation),
+                       env_options=args.env_options, hyperparams_path=args.hyperparams, eval_episodes=args.eval_episodes,
+                       arguments={k: str(v) if isinstance(v, pathlib.Path) else v for k, v in vars(args).items()})
+        if args.seeds is not None:
+            train_seeds(args.algo, args.env, args.seeds, args.out, backend=args.backend, workers=args.workers,
+                        address=args.address, resume=args.resume, progress=not args.no_progress, **options)
+        elif (args.backend, args.workers, args.resume) != ("local", 1, False):
+            raise ValueError("--backend, --workers and --resume apply to a multi-seed run: give --seeds")
+        else:
+            train(args.algo, args.env, args.seed, args.out, progress_bar=False if args.no_progress else None, **options)
     elif args.command == "evaluate":
         from softgrasp_gym.agents.evaluation import evaluate
 
@@ -124,9 +152,11 @@ def _run_agents(args) -> int:
         from softgrasp_gym.leaderboard import run_entry
 
         check_writable(args.root / "results" / args.task / f"{args.entry}.json")
-
+        _check_backend(args)
         print(run_entry(args.task, args.entry, args.policy, root=args.root, group=args.group,
-                        predictor=args.predictor, episodes=args.episodes, trust_pickle=args.trust_pickle))
+                        predictor=args.predictor, episodes=args.episodes, trust_pickle=args.trust_pickle,
+                        backend=args.backend, workers=args.workers, address=args.address, resume=args.resume,
+                        progress=not args.no_progress))
     else:
         from softgrasp_gym.leaderboard import render
 

@@ -215,29 +215,103 @@ def git_commit() -> str:
         return "unknown"
 
 
+#: episodes per task of a parallel run (each task loads the policy and builds the env once)
+EPISODES_PER_TASK = 10
+#: policies whose actions draw on one random stream across episodes: their episodes run in
+#: one task, in order, so every backend gives the sequential run's numbers
+SEQUENTIAL_POLICIES = ("random",)
+
+
+def _run_chunk(policy: str, env_id: str, options: dict[str, Any], root_seed: int, predictor: str | None,
+               trust_pickle: bool, seeds: list[int]) -> dict[str, Any]:
+    """The records of ``seeds`` and the seconds they took (one task of :func:`run_entry`)."""
+    import sys
+    import warnings
+
+    from softgrasp_gym.agents.evaluation import load_policy, run_episodes
+
+    with warnings.catch_warnings():  # run_entry warned once about an unpickled zip
+        warnings.filterwarnings("ignore", message="loading .* unpickles code", category=UserWarning)
+        loaded = load_policy(policy, env_id, options, root_seed, predictor, trust_pickle=trust_pickle)
+    if "torch" in sys.modules:  # one thread per task, in a worker or not: the same arithmetic
+        sys.modules["torch"].set_num_threads(1)
+    start = time.perf_counter()
+    records = run_episodes(loaded, env_id, options, seeds)
+    return {"records": records, "seconds": time.perf_counter() - start}
+
+
+def _chunk_header(spec: BenchmarkSpec, policy: str, predictor: str | None, seeds: list[int]) -> dict[str, Any]:
+    return {"task": spec.task, "spec_version": spec.spec_version, "env_id": spec.env_id,
+            "policy": str(policy), "predictor": predictor, "seeds": seeds}
+
+
+def _reused_chunks(parts: pathlib.Path, headers: list[dict[str, Any]], resume: bool) -> dict[int, dict[str, Any]]:
+    """Records of the chunks a killed run finished (``resume``); a corrupt part is redone."""
+    if not parts.exists():
+        return {}
+    if not resume:
+        raise ValueError(f"{parts} holds the episodes of an unfinished run: pass --resume to continue it, "
+                         "or delete it to start again")
+    done = {}
+    for i, header in enumerate(headers):
+        path = parts / f"chunk-{i:04d}.json"
+        try:
+            part = json.loads(path.read_text())
+            theirs, result = part["header"], {"records": list(part["records"]), "seconds": float(part["seconds"])}
+        except FileNotFoundError:
+            continue
+        except (UnicodeDecodeError, ValueError, KeyError, TypeError):
+            continue  # parts are written atomically: a damaged one was altered since; it is redone
+        if theirs != header:
+            raise ValueError(f"{path} belongs to another run ({theirs} != {header}); delete {parts} to start again")
+        done[i] = result
+    return done
+
+
 def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = "leaderboards",
               group: str | None = None, predictor: str | None = None, episodes: int | None = None,
-              trust_pickle: bool = False) -> pathlib.Path:
+              trust_pickle: bool = False, backend: str = "local", workers: int = 1, address: str | None = None,
+              resume: bool = False, progress: bool = False) -> pathlib.Path:
     """Evaluate ``policy`` on the task's protocol and write ``results/<task>/<entry>.json``.
 
     ``policy`` is a baseline name, a safe policy directory, or with ``trust_pickle`` an SB3
     zip (:func:`softgrasp_gym.agents.evaluation.load_policy`). ``episodes`` overrides the
     spec's count (smoke tests); such a file says so by its count. Nothing is written unless
     the evaluation finished and its document passed the schema.
+
+    The episodes run in chunks of :data:`EPISODES_PER_TASK` on ``backend`` (``"local"``:
+    ``workers`` processes; ``"ray"``: a Ray cluster at ``address``, see
+    :mod:`softgrasp_gym.parallel`); the metrics are the same for every backend and worker
+    count (``episodes_per_second`` is one process's speed). Each finished chunk is written atomically to ``results/<task>/.<entry>.parts/``
+    (removed at the end); ``resume`` continues a killed run from them.
     """
     from importlib.metadata import version
 
-    from softgrasp_gym.agents.evaluation import episode_seeds, load_policy, run_episodes
+    from softgrasp_gym.agents.evaluation import episode_seeds, load_policy
+    from softgrasp_gym.parallel import check_backend, run_tasks
 
     if not entry or not all(c.isalnum() or c in "-_." for c in entry):
         raise ValueError(f"entry name {entry!r} must be non-empty letters, digits, '-', '_' or '.'")
+    check_backend(backend, workers, address)
     spec = load_spec(task, root)
     n = spec.episodes if episodes is None else episodes
     seeds = episode_seeds(spec.root_seed, n)
     loaded = load_policy(policy, spec.env_id, spec.options, spec.root_seed, predictor, trust_pickle=trust_pickle)
-    start = time.perf_counter()
-    records = run_episodes(loaded, spec.env_id, spec.options, seeds)
-    seconds = time.perf_counter() - start
+    size = n if policy in SEQUENTIAL_POLICIES else EPISODES_PER_TASK
+    chunks = [seeds[i : i + size] for i in range(0, n, size)]
+    headers = [_chunk_header(spec, policy, predictor, chunk) for chunk in chunks]
+    path = pathlib.Path(root) / "results" / spec.task / f"{entry}.json"
+    parts = path.with_name(f".{entry}.parts")
+    results = _reused_chunks(parts, headers, resume)
+    todo = [i for i in range(len(chunks)) if i not in results]
+    calls = [(policy, spec.env_id, spec.options, spec.root_seed, predictor, trust_pickle, chunks[i]) for i in todo]
+    for k, result in run_tasks(_run_chunk, calls, backend=backend, workers=workers, address=address,
+                                progress=progress, desc=f"{spec.task} {entry}", unit="episode",
+                                weights=[len(chunks[i]) for i in todo]):
+        i = todo[k]
+        atomic_write_text(parts / f"chunk-{i:04d}.json", json.dumps({"header": headers[i], **result}) + "\n")
+        results[i] = result
+    records = [record for i in range(len(chunks)) for record in results[i]["records"]]
     doc = {
         "schema_version": SCHEMA_VERSION,
         "task": spec.task,
@@ -253,11 +327,14 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
         "seeds": seeds,
         "episodes": n,
         "metrics": metric_values(spec, records),
-        "episodes_per_second": n / seconds,
+        "episodes_per_second": n / sum(r["seconds"] for r in results.values()),  # of one process
     }
     validate_results(doc, spec)
-    path = pathlib.Path(root) / "results" / spec.task / f"{entry}.json"
     atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
+    if parts.exists():
+        import shutil
+
+        shutil.rmtree(parts)
     return path
 
 
