@@ -23,6 +23,7 @@ from softgrasp_gym.sensors.noise import IMUNoiseModel, IMUNoiseSpec
 LAYOUTS: dict[str, int] = {
     "arapi16": 16,  # back of the palm + 3 per finger (Arapi et al. 2020)
     "averta17": 17,  # dorsum + 4 thumb + 3 per long finger (Averta et al. 2021)
+    "arapi13": 13,  # Arapi's rule on a four-finger hand: back of the palm + 3 per finger (choi4)
 }
 CHANNELS = ("ax", "ay", "az", "gx", "gy", "gz")
 

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from softgrasp_gym.models.hands.base import Hand, HandBlueprint, HandHandles
+from softgrasp_gym.models.hands.choi4 import Choi4Hand
 from softgrasp_gym.models.hands.rbo import RBOHand, RBOHandSpec
 from softgrasp_gym.models.hands.softhand import SoftHand, SoftHandSpec
 
 HANDS: dict[str, type] = {
     "softhand": SoftHand,
     "rbo": RBOHand,
+    "choi4": Choi4Hand,
 }
 
 
