@@ -57,12 +57,14 @@ from collections.abc import Callable, Mapping, Sequence
 import mujoco
 import numpy as np
 
+from softgrasp_gym.models import grasp_pose_objects
+
 SURFACE_FRICTION: dict[str, float] = {"rough": 1.0, "smooth": 0.5}
 TORSIONAL_FRICTION = 0.03  # m: soft pads have wide contact patches
 ROLLING_FRICTION = 0.005  # m: resists fingers rolling over the surface
 CONDIM = 6  # sliding, torsional and rolling friction: no creep in a held grasp
 
-FAMILIES = ("eigen", "handle", "everyday")
+FAMILIES = ("eigen", "handle", "everyday", grasp_pose_objects.FAMILY)
 # Rough surfaces are darker.
 SURFACE_RGBA: dict[str, tuple[float, float, float, float]] = {
     "rough": (0.35, 0.22, 0.15, 1.0),
@@ -474,6 +476,7 @@ OBJECTS: dict[str, ObjectSpec] = {
         *_everyday("shampoo_bottle", "flat_bottle", (0.070, 0.045, 0.160, 0.016, 0.025), 0.280,
                    "smooth"),
         *_variants("everyday", "everyday_lshape", "lshape", (0.040, 0.080, 0.020, 0.040), 0.100),
+        *(ObjectSpec(*row) for row in grasp_pose_objects.ROWS),  # Choi 2018 protocol, see that module
     )  # fmt: skip
 }
 
@@ -481,6 +484,7 @@ OBJECT_GROUPS: dict[str, tuple[str, ...]] = {
     "eigen": tuple(n for n, s in OBJECTS.items() if s.family == "eigen"),
     "handles": tuple(n for n, s in OBJECTS.items() if s.family == "handle"),
     "everyday": tuple(n for n, s in OBJECTS.items() if s.family == "everyday"),
+    **grasp_pose_objects.GROUPS,
     "all": tuple(OBJECTS),
 }
 
