@@ -33,7 +33,7 @@ def test_bad_options_are_value_errors_naming_the_value(options, message):
 
 
 def test_the_heaviest_allowed_object_settles_to_a_finite_observation():
-    env = gym.make("softgrasp/GraspLift-v0", objects="cylinder_rough", mass_range=(10.0, 10.0))
+    env = gym.make("softgrasp/GraspLift-v0", objects="cylinder_rough", mass_range=(100.0, 100.0))
     obs, _ = env.reset(seed=0)
     assert all(np.isfinite(v).all() for v in obs.values()) and env.observation_space.contains(obs)
 

@@ -140,14 +140,14 @@ def _env(obj: str) -> gym.Env:
 def _make_fixture(env: gym.Env, obj: str) -> None:
     """Turn the object into a kinematically driven fixture (see the module docstring): object
     geoms collide only with hand geoms, its weight is compensated, its mass raised."""
-    c = env.sim.compiled(obj)
-    m = c.model
-    hand = np.setdiff1d(np.arange(m.ngeom), np.r_[c.object_geoms, c.table_geom])
-    m.geom_contype[c.object_geoms] = m.geom_conaffinity[c.object_geoms] = 2
+    sim = env.sim
+    m, geoms, body = sim.model, sim.object_geoms(), sim.object_body()
+    hand = np.setdiff1d(np.arange(m.ngeom), np.r_[geoms, m.geom(sim.blueprint.table_geom).id])
+    m.geom_contype[geoms] = m.geom_conaffinity[geoms] = 2
     m.geom_contype[hand] = m.geom_conaffinity[hand] = 3  # hand: object (2) and table (1)
-    m.body_gravcomp[c.object_body] = 1.0
-    m.body_inertia[c.object_body] *= FIXTURE_MASS / m.body_mass[c.object_body]
-    m.body_mass[c.object_body] = FIXTURE_MASS
+    m.body_gravcomp[body] = 1.0
+    m.body_inertia[body] *= FIXTURE_MASS / m.body_mass[body]
+    m.body_mass[body] = FIXTURE_MASS
 
 
 @functools.lru_cache(maxsize=None)
@@ -175,15 +175,14 @@ def _run(seed: int, obj: str, spec: SlipVibrationSpec, forces: list | None = Non
     env.reset(seed=seed)  # the episode's bookkeeping; the physics state is replaced below
     _make_fixture(env, obj)
     sim = env.sim
-    c = sim.compiled(obj)
-    m, d = c.model, sim.data
+    m, d = sim.model, sim.data
     mujoco.mj_setState(m, d, closed, STATE)
     mujoco.mj_forward(m, d)
     vib = SlipVibration(spec)
     vib.reset(np.random.default_rng(seed))  # rough, smooth and model off draw alike
     sim.perturbations[:] = [vib]
-    qpos = m.jnt_qposadr[m.body_jntadr[c.object_body]]
-    dof = c.object_dof
+    qpos = m.jnt_qposadr[m.body_jntadr[sim.object_body()]]
+    dof = m.jnt_dofadr[m.body_jntadr[sim.object_body()]]
     home = d.qpos[qpos : qpos + 3].copy()
     action = np.zeros(7, dtype=np.float32)
     action[6] = 1.0  # closed, wrist target still

@@ -11,7 +11,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import softgrasp_gym  # noqa: E402, F401
-from softgrasp_gym.envs import slip_hold  # noqa: E402
+from softgrasp_gym.tasks import slip_hold  # noqa: E402
 
 ENV_ID = "softgrasp/SlipHold-v0"
 

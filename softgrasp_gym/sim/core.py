@@ -252,6 +252,7 @@ class GraspSimulation:
             perturbation.apply(self)
         n = self.scene.n_substeps
         if c.arms:
+            self._check_finite(c, f"before t={c.data.time:.4f} s")  # the arm's IK needs a finite state
             for wrist in c.arms:
                 wrist.update(c.model, c.data, self.control_dt)
             for _ in range(n):

@@ -19,9 +19,9 @@ from softgrasp_gym.sensors.noise import IMUNoiseSpec
 GRASPS = ("top", "lateral")
 #: Added mass drawn for a handle when no ``mass_range`` is given (Averta et al. 2021).
 HANDLE_ADDED_MASS = (0.2, 0.7)
-#: Object masses a hand-held object can have (kg): the hands' grips hold a few kilograms at
-#: most, and far beyond it the contact solver diverges while settling.
-MASS_LIMITS = (0.005, 10.0)
+#: Object masses (kg) an episode may draw: the hands hold a few kilograms at most; heavier
+#: objects (test rigs pin one with 50 kg) still settle, while 1e9 kg diverges while settling.
+MASS_LIMITS = (0.005, 100.0)
 FRICTION_LIMITS = (1e-3, 5.0)
 MAX_IMU_WINDOW = 70 * 60  # one minute of samples
 
