@@ -113,7 +113,9 @@ def test_catalogue_and_groups():
     assert len(OBJECT_GROUPS["handles"]) == 4 and set(OBJECT_GROUPS["handles"]) == set(HANDLES)
     assert len(OBJECT_GROUPS["everyday"]) == 12
     assert set(OBJECT_GROUPS["everyday"]) == set(EVERYDAY)
-    assert set(OBJECT_GROUPS["all"]) == set(OBJECTS)
+    # "all" is v0's catalogue, frozen: later families have their own groups
+    assert set(OBJECT_GROUPS["all"]) == set(OBJECT_GROUPS["eigen"] + OBJECT_GROUPS["handles"] + OBJECT_GROUPS["everyday"])
+    assert len(OBJECT_GROUPS["all"]) == 22
     # the existing groups keep their order at the head of "all"
     assert OBJECT_GROUPS["all"][:10] == OBJECT_GROUPS["eigen"] + OBJECT_GROUPS["handles"]
     for name, obj in OBJECTS.items():

@@ -485,7 +485,9 @@ OBJECT_GROUPS: dict[str, tuple[str, ...]] = {
     "handles": tuple(n for n, s in OBJECTS.items() if s.family == "handle"),
     "everyday": tuple(n for n, s in OBJECTS.items() if s.family == "everyday"),
     **grasp_pose_objects.GROUPS,
-    "all": tuple(OBJECTS),
+    # v0's catalogue; families added later (grasp-pose objects, ...) are selected by their own
+    # groups, so that objects="all" keeps drawing what it drew for the same seed
+    "all": tuple(n for n, s in OBJECTS.items() if s.family in ("eigen", "handle", "everyday")),
 }
 
 
