@@ -6,6 +6,9 @@ commanded along each of +-x, +-y, +-z at 0.1 m/s for 1 s through the task's own 
 Reported per control mode: the largest position (mm) and orientation (deg) error over all
 lines, and the same after the first 0.3 s of each line (the start transient).
 
+Scripted grasps: the scripted top and lateral grasps of the rough cylinder, seeds 0-9, with
+the arm and with the floating wrist: how many lift it 10 cm and hold it 3 s.
+
 Soak: random actions, uniform in the action box, for ``--soak`` steps of GraspLift-v0 with
 the arm (episodes of 700 steps, over all eigen-objects); reported: physics errors, the
 largest joint-limit violation (rad), the largest joint torque as a fraction of its limit.
@@ -24,6 +27,7 @@ import numpy as np
 from tqdm import tqdm
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
+from softgrasp_gym.controllers import ScriptedGrasp
 from softgrasp_gym.controllers.wrist import MAX_WRIST_SPEED
 from softgrasp_gym.io import atomic_write_text
 from softgrasp_gym.models.arms import PandaSpec
@@ -79,6 +83,22 @@ def tracking(mount: ArmMount) -> dict:
             "steady_position_mm": steady[0], "steady_orientation_deg": steady[1]}  # fmt: skip
 
 
+def scripted_grasps(mount: str, grasp: str, seeds: range) -> int:
+    """Episodes in which the scripted grasp lifts the rough cylinder 10 cm and holds it 3 s."""
+    held = 0
+    for seed in seeds:
+        env = gym.make("softgrasp/GraspLift-v0", mount=mount, objects="cylinder_rough", grasp=grasp)
+        obs, info = env.reset(seed=seed)
+        policy = ScriptedGrasp(grasp, env.unwrapped.dt)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            done = terminated or truncated
+        held += bool(info["is_success"])
+        env.close()
+    return held
+
+
 def soak(steps: int, seed: int = 0) -> dict:
     """Random actions with the default arm mount; divergence, limits and torques."""
     env = gym.make("softgrasp/GraspLift-v0", mount="panda", objects="eigen")
@@ -108,7 +128,7 @@ def main() -> None:
     parser.add_argument("--soak", type=int, default=10_000)
     parser.add_argument("--out", default=None, help="also write the figures as JSON here")
     args = parser.parse_args()
-    results = {"tracking": {}, "soak": None}
+    results = {"tracking": {}, "scripted_grasps": {}, "soak": None}
     print(f"lines at {SPEED} m/s for {LINE_TIME} s along +-x, +-y, +-z from {START.tolist()} (palm down)")
     print(f"{'control':<38} {'max mm':>7} {'max deg':>8} {'steady mm':>10} {'steady deg':>11}")
     for name, mount in MODES.items():
@@ -118,6 +138,12 @@ def main() -> None:
             f"{name:<38} {r['max_position_mm']:>7.2f} {r['max_orientation_deg']:>8.2f} "
             f"{r['steady_position_mm']:>10.2f} {r['steady_orientation_deg']:>11.2f}"
         )
+    seeds = range(10)
+    for grasp in ("top", "lateral"):
+        for mount in ("panda", "floating"):
+            held = scripted_grasps(mount, grasp, seeds)
+            results["scripted_grasps"][f"{grasp}, {mount}"] = held
+            print(f"scripted {grasp} grasp of the rough cylinder, {mount}: held in {held} of {len(seeds)} seeds")
     results["soak"] = soak(args.soak)
     s = results["soak"]
     print(
