@@ -8,7 +8,10 @@ step) or seeded ``random``); then ``n`` copies step in ``n`` worker processes, t
 steps after the reset (autoresets included, start-up excluded) and is repeated
 ``--repeats`` times; the table gives the medians, and the efficiency is total steps/s
 divided by ``n`` x the single env's steps/s (1.0 is linear scaling; above the number of
-cores it can only fall).
+cores it can only fall). On a machine other work shares, wall-clock rates understate what
+free cores would do, so the table also gives the CPU time the workers spent per env step
+(``/proc/PID/stat``, Linux) and the CPU efficiency: one env's CPU time per step over it
+(1.0: the vector env adds no CPU work per step).
 
     python benchmarks/vector_scaling.py [--env softgrasp/SlipHold-v0] [--workers 1,2,4] [--steps 300] [--actions zero]
 """
@@ -17,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import pathlib
 import statistics
 import time
 
@@ -31,45 +35,59 @@ def _actions(space: gym.Space, steps: int, seed: int, kind: str) -> list:
     return [space.sample() if kind == "random" else np.zeros_like(space.sample()) for _ in range(steps)]
 
 
-def single_env(env_id: str, steps: int, seed: int, kind: str) -> float:
+def cpu_seconds(pids: list[int]) -> float:
+    """User + system CPU time of these processes (s), from ``/proc/PID/stat``."""
+    ticks = os.sysconf("SC_CLK_TCK")
+    total = 0
+    for pid in pids:
+        fields = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        total += int(fields[11]) + int(fields[12])  # utime, stime
+    return total / ticks
+
+
+def single_env(env_id: str, steps: int, seed: int, kind: str) -> tuple[float, float]:
+    """(steps/s, CPU s per step) of one env in this process."""
     env = gym.make(env_id)
     env.reset(seed=seed)
     actions = _actions(env.action_space, steps, seed, kind)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for action in actions:
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             env.reset()
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     env.close()
-    return steps / seconds
+    return steps / seconds, cpu / steps
 
 
-def gymnasium_async(env_id: str, n: int, steps: int, seed: int, kind: str) -> float:
+def _timed(step, actions, pids: list[int], n: int) -> tuple[float, float]:
+    """(total env steps/s, worker CPU s per env step) over ``actions``."""
+    start, cpu = time.perf_counter(), cpu_seconds(pids)
+    for action in actions:
+        step(action)
+    seconds, cpu = time.perf_counter() - start, cpu_seconds(pids) - cpu
+    return n * len(actions) / seconds, cpu / (n * len(actions))
+
+
+def gymnasium_async(env_id: str, n: int, steps: int, seed: int, kind: str) -> tuple[float, float]:
     env = gym.make_vec(env_id, n, vectorization_mode="async")
     env.reset(seed=seed)
     actions = _actions(env.action_space, steps, seed, kind)
-    start = time.perf_counter()
-    for action in actions:
-        env.step(action)  # NEXT_STEP autoreset
-    seconds = time.perf_counter() - start
+    result = _timed(env.step, actions, [p.pid for p in env.processes], n)  # NEXT_STEP autoreset
     env.close()
-    return n * steps / seconds
+    return result
 
 
-def sb3_subproc(env_id: str, n: int, steps: int, seed: int, kind: str) -> float:
+def sb3_subproc(env_id: str, n: int, steps: int, seed: int, kind: str) -> tuple[float, float]:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     venv = make_vec_env(f"softgrasp_gym:{env_id}", n_envs=n, seed=seed, vec_env_cls=SubprocVecEnv)
     venv.reset()
     actions = [np.stack([a] * n) for a in _actions(venv.action_space, steps, seed, kind)]
-    start = time.perf_counter()
-    for action in actions:
-        venv.step(action)  # SB3 resets a finished env inside the step
-    seconds = time.perf_counter() - start
+    result = _timed(venv.step, actions, [p.pid for p in venv.processes], n)  # SB3 resets inside the step
     venv.close()
-    return n * steps / seconds
+    return result
 
 
 BACKENDS = {"gymnasium-async": gymnasium_async, "sb3-subproc": sb3_subproc}
@@ -101,13 +119,15 @@ def main() -> None:
         for backend in backends:
             for n in workers:
                 rows[backend, n].append(BACKENDS[backend](args.env, n, args.steps, args.seed + repeat, args.actions))
-    one = statistics.median(single)
-    print(f"one env in this process: {one:.0f} steps/s")
-    print("| backend | workers | total steps/s | steps/s per worker | efficiency vs n x one env |")
-    print("|---|---|---|---|---|")
+    one, one_cpu = statistics.median(s[0] for s in single), statistics.median(s[1] for s in single)
+    print(f"one env in this process: {one:.0f} steps/s, {1000 * one_cpu:.2f} CPU ms per step")
+    print("| backend | workers | total steps/s | steps/s per worker | efficiency vs n x one env "
+          "| worker CPU ms per step | CPU efficiency |")
+    print("|---|---|---|---|---|---|---|")
     for (backend, n), values in rows.items():
-        total = statistics.median(values)
-        print(f"| {backend} | {n} | {total:.0f} | {total / n:.0f} | {total / (n * one):.2f} |")
+        total, cpu = statistics.median(v[0] for v in values), statistics.median(v[1] for v in values)
+        print(f"| {backend} | {n} | {total:.0f} | {total / n:.0f} | {total / (n * one):.2f} "
+              f"| {1000 * cpu:.2f} | {one_cpu / cpu:.2f} |")
 
 
 if __name__ == "__main__":
