@@ -69,6 +69,44 @@ def test_a_failing_task_cancels_the_rest_and_raises(ray_instance):
             list(parallel.run_tasks(attempt_seed, calls, backend=backend, progress=False))
 
 
+# -- dataset generation ------------------------------------------------------------------------
+DATASET = ("arapi2020", 3, 11, "softhand")
+
+
+def _same_dataset(a: pathlib.Path, b: pathlib.Path) -> None:
+    from softgrasp_gym.datasets.storage import load_dataset
+
+    da, db = load_dataset(a), load_dataset(b)
+    assert da.indices.tolist() == db.indices.tolist() and da.skipped == db.skipped and len(da) == 3
+    for ta, tb in zip(da, db):
+        for name in ("imu", "y", "phase", "closure", "wrist_pose", "object_pose", "time"):
+            assert getattr(ta, name).tobytes() == getattr(tb, name).tobytes(), (ta.index, name)
+        assert ta.meta == tb.meta
+
+
+def test_dataset_generate_on_ray_equals_local_and_resumes(ray_instance, tmp_path, capsys):
+    from softgrasp_gym.datasets.generate import generate, parts_dir_for, run_index
+
+    local, remote = tmp_path / "local.h5", tmp_path / "ray.h5"
+    generate(*DATASET, local, progress=False, duration=0.5)
+    args = ["dataset", "generate", "--protocol", "arapi2020", "--n", "3", "--seed", "11", "--duration", "0.5",
+            "--no-progress", "--backend", "ray"]
+    assert cli.main([*args, "--out", str(remote)]) == 0
+    _same_dataset(local, remote)
+    # a killed run: one part written; the Ray resume runs the other two
+    cut = tmp_path / "cut.h5"
+    parts_dir_for(cut).mkdir()
+    run_index("arapi2020", 1, 11, "softhand", str(parts_dir_for(cut)), 0.5)
+    capsys.readouterr()
+    assert cli.main([*args, "--out", str(cut), "--resume"]) == 0
+    assert "2 simulated (0 after a retry), 1 parts reused" in capsys.readouterr().out
+    _same_dataset(local, cut)
+    with pytest.raises(SystemExit, match="2"):  # an argparse error of the dataset command
+        cli.main([*args, "--out", str(tmp_path / "x.h5"), "--workers", "2"])
+    assert "workers=2 sizes the local process pool" in capsys.readouterr().err
+    assert not (tmp_path / "x.h5").exists()
+
+
 # -- leaderboard run ---------------------------------------------------------------------------
 @pytest.mark.parametrize("policy", ["no_reaction", "random"])
 def test_leaderboard_run_on_ray_equals_the_local_run(ray_instance, board, monkeypatch, policy):

@@ -46,6 +46,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     gen.add_argument("--hand", default="softhand", choices=sorted(HANDS))
     gen.add_argument("--out", required=True, type=pathlib.Path, help="output .h5 file")
     gen.add_argument("--workers", type=positive_int, default=1, help="parallel processes (default 1)")
+    gen.add_argument("--backend", choices=("local", "ray"), default="local",
+                     help="where the trials run: local processes (default) or a Ray cluster (the ray extra)")
+    gen.add_argument("--address", default=None,
+                     help="with --backend ray: the cluster (auto or HOST:PORT; default: a new local instance)")
     mode = gen.add_mutually_exclusive_group()
     mode.add_argument("--resume", action="store_true", help="continue a killed run from its part files")
     mode.add_argument("--overwrite", action="store_true", help="replace an existing output")
@@ -114,7 +118,7 @@ def _generate(args, sub) -> int:
     try:
         report = generate(args.protocol, args.n, args.seed, args.hand, args.out, workers=args.workers,
                           resume=args.resume, overwrite=args.overwrite, progress=not args.no_progress,
-                          duration=args.duration)  # fmt: skip
+                          duration=args.duration, backend=args.backend, address=args.address)  # fmt: skip
     except GenerationError as error:
         sub.error(str(error))
     if report.already_complete:

@@ -14,6 +14,10 @@ into a temporary file that replaces ``PATH`` atomically, and the parts folder is
 A killed run leaves only complete parts (and stray temporaries, deleted on resume);
 ``resume=True`` validates each part, keeps the good ones, regenerates corrupt ones and
 runs the rest, so the final file equals that of an uninterrupted run.
+
+``backend="ray"`` runs the trials as Ray tasks (:mod:`softgrasp_gym.parallel`, the ``ray``
+extra) instead of the local process pool; each task is the same :func:`run_index`, so the
+parts, the file and the resume are the same.
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ from softgrasp_gym.datasets.protocols import (
 from softgrasp_gym.datasets import storage
 from softgrasp_gym.io import atomic_path, check_writable, fsync_dir
 from softgrasp_gym.models.hands import HANDS
+from softgrasp_gym.parallel import check_backend, run_tasks
 
 MAX_ATTEMPTS = 3
 
@@ -178,9 +183,12 @@ def generate(
     overwrite: bool = False,
     progress: bool = True,
     duration: float | None = None,
+    backend: str = "local",
+    address: str | None = None,
 ) -> GenerationReport:
     """Generate trials ``0..n-1`` of ``protocol`` into the HDF5 file ``out``, each
-    ``duration`` seconds long (default: the protocol's).
+    ``duration`` seconds long (default: the protocol's), on ``workers`` local processes or,
+    with ``backend="ray"``, on the Ray cluster at ``address`` (None: a new local instance).
 
     Raises:
         GenerationError: bad settings, ``out`` (or its parts folder) exists without
@@ -189,6 +197,10 @@ def generate(
     """
     t0 = time.perf_counter()
     check_settings(protocol, n, root_seed, hand, workers)
+    try:
+        check_backend(backend, workers, address)
+    except ValueError as error:
+        raise GenerationError(str(error)) from None
     if resume and overwrite:
         raise GenerationError("resume and overwrite are mutually exclusive")
     try:
@@ -220,7 +232,13 @@ def generate(
     for stray in [*parts.glob(".*.tmp-*"), *out.parent.glob(f".{out.name}.tmp-*")]:
         stray.unlink()  # temporaries of a killed run (parts, or the consolidated file)
 
-    statuses = _run(protocol, todo, root_seed, hand, parts, duration, workers, progress)
+    if backend == "ray":
+        calls = [(protocol, i, root_seed, hand, str(parts.resolve()), duration) for i in todo]
+        tasks = run_tasks(run_index, calls, backend="ray", address=address, progress=progress,
+                          desc=f"{protocol} trials", unit="trial")
+        statuses = {index: (status, attempts) for _, (index, status, attempts) in tasks}
+    else:
+        statuses = _run(protocol, todo, root_seed, hand, parts, duration, workers, progress)
     skipped, stored = _consolidate(out, parts, header, n)
     shutil.rmtree(parts)
     fsync_dir(out.parent)
