@@ -83,14 +83,15 @@ def run_tasks(
     weights = [1] * len(calls) if weights is None else list(weights)
     if len(weights) != len(calls):
         raise ValueError(f"weights has {len(weights)} entries for {len(calls)} calls")
-    run = _ray_tasks if backend == "ray" else _local_tasks
+    calls = list(calls)
+    results = _ray_tasks(fn, calls, address) if backend == "ray" else _local_tasks(fn, calls, workers)
     with tqdm(total=sum(weights), disable=not progress, desc=desc, unit=unit) as bar:
-        for i, result in run(fn, list(calls), workers, address):
+        for i, result in results:
             bar.update(weights[i])
             yield i, result
 
 
-def _local_tasks(fn, calls, workers, address) -> Iterator[tuple[int, Any]]:
+def _local_tasks(fn, calls, workers) -> Iterator[tuple[int, Any]]:
     if workers == 1 or len(calls) <= 1:
         for i, args in enumerate(calls):
             yield i, fn(*args)
@@ -107,7 +108,7 @@ def _local_tasks(fn, calls, workers, address) -> Iterator[tuple[int, Any]]:
             raise
 
 
-def _ray_tasks(fn, calls, workers, address) -> Iterator[tuple[int, Any]]:
+def _ray_tasks(fn, calls, address) -> Iterator[tuple[int, Any]]:
     ray = _ray()
     started = not ray.is_initialized()
     if started:

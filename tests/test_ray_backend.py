@@ -62,10 +62,10 @@ def test_bad_backend_settings_are_clear_errors(settings, message):
         parallel.check_backend(*settings)
 
 
-def test_a_failing_task_cancels_the_rest_and_raises(ray_instance):
+def test_a_failing_task_raises_its_error_on_every_backend(ray_instance):
     calls = [(1, 0), ("not a seed", 1), (2, 0)]
     for backend in ("local", "ray"):
-        with pytest.raises(Exception, match="not a seed|invalid literal|unsupported|integer"):
+        with pytest.raises(ValueError, match="invalid literal for int.*'not a seed'"):  # Ray re-raises its type
             list(parallel.run_tasks(attempt_seed, calls, backend=backend, progress=False))
 
 
