@@ -26,6 +26,7 @@ EIGEN = [n for n in ALL if OBJECTS[n].family == "eigen"]
 HANDLES = [n for n in ALL if OBJECTS[n].family == "handle"]
 EVERYDAY = [n for n in ALL if OBJECTS[n].family == "everyday"]
 GRASP_POSE = [n for n in ALL if OBJECTS[n].family == "grasp_pose"]
+HOUSEHOLD = [n for n in ALL if OBJECTS[n].family == "household"]
 SPHERES = [n for n in ALL if OBJECTS[n].shape == "sphere"]  # free to roll
 
 
@@ -108,7 +109,7 @@ def test_catalogue_and_groups():
         "lshape_rough", "lshape_smooth", "handle_sphere_rough", "handle_sphere_smooth",
         "handle_cylinder_rough", "handle_cylinder_smooth",
     }  # fmt: skip
-    assert set(OBJECTS) == set(EIGEN + HANDLES + EVERYDAY + GRASP_POSE)
+    assert set(OBJECTS) == set(EIGEN + HANDLES + EVERYDAY + GRASP_POSE + HOUSEHOLD)
     assert len(OBJECT_GROUPS["eigen"]) == 6 and set(OBJECT_GROUPS["eigen"]) == set(EIGEN)
     assert len(OBJECT_GROUPS["handles"]) == 4 and set(OBJECT_GROUPS["handles"]) == set(HANDLES)
     assert len(OBJECT_GROUPS["everyday"]) == 12

@@ -64,7 +64,7 @@ TORSIONAL_FRICTION = 0.03  # m: soft pads have wide contact patches
 ROLLING_FRICTION = 0.005  # m: resists fingers rolling over the surface
 CONDIM = 6  # sliding, torsional and rolling friction: no creep in a held grasp
 
-FAMILIES = ("eigen", "handle", "everyday", grasp_pose_objects.FAMILY)
+FAMILIES = ("eigen", "handle", "everyday", grasp_pose_objects.FAMILY, "household")
 # Rough surfaces are darker.
 SURFACE_RGBA: dict[str, tuple[float, float, float, float]] = {
     "rough": (0.35, 0.22, 0.15, 1.0),
@@ -591,3 +591,7 @@ def build_object(
         grasp_point=obj.grasp_point,
         lateral_point=obj.lateral_point,
     )
+
+
+# The household objects of the primitive tasks (models/household.py) register themselves here.
+from softgrasp_gym.models import household as _household  # noqa: E402, F401  (needs the names above)
