@@ -2,12 +2,12 @@
 linear sliding wrist, run open or closed.
 
 Layout (hand frame, see :mod:`~softgrasp_gym.models.hands.base`): a base plate ahead of the
-wrist (110 x 80 x 25 mm, 250 g) whose palmar face (``-z``) carries the fingers, all pointing
+wrist (125 x 80 x 25 mm, 250 g) whose palmar face (``-z``) carries the fingers, all pointing
 palmar, i.e. along the approach. Three fingers stand in a row across the plate at its distal
-end (``x`` = 100 mm, ``y`` = -27, 0, +27 mm) and curl towards ``-x``; the opposing finger stands
-at the wrist end (``x`` = 10 mm) on a carriage and curls towards ``+x``, so the hand closes along
-its ``x`` axis (the closing axis of the grasp poses) with a 90 mm aperture between the finger
-axes when open.
+end (``x`` = 115 mm, ``y`` = -30, 0, +30 mm) and curl towards ``-x``; the opposing finger stands
+at the wrist end (``x`` = 0) on a carriage and curls towards ``+x``, so the hand closes along
+its ``x`` axis (the closing axis of the grasp poses) with 115 mm between the finger axes when
+open (97 mm between the fingers).
 
 Fingers: the continuum chains of the RBO-like hand (:mod:`~softgrasp_gym.models.hands.rbo`),
 the same silicone PneuFlex beam (E = 0.6 MPa, 20 x 16 mm section, ``k = E I / l`` per joint)
@@ -15,7 +15,7 @@ and chamber (``M = p A d``, a uniform bending moment), 95 mm long in 6 segments,
 
 Linear sliding wrist: the carriage is a prismatic joint along ``+x`` pushed by a pneumatic
 piston (``F = p A_piston``, 1.0 cm^2: 20 N at 200 kPa) against a return spring that balances it
-at the full stroke (25 mm at 200 kPa, so 800 N/m): closing narrows the aperture by 25 mm,
+at the full stroke (30 mm at 200 kPa, so 667 N/m): closing narrows the aperture by 30 mm,
 less when the opposing finger meets the object first.
 
 Two-state control, one input: the closure command drives one pressure line feeding the four
@@ -27,8 +27,8 @@ with the opposing finger counted three times (a tilt of the whole hand bends the
 one way and the opposing one the other: so weighted, the hanging fingers of a tilted open hand
 read alike) plus the carriage's stroke, from straight fingers and the carriage at rest to the
 free fingers' full bending and the full stroke. Moulded fingers are not straight: they rest
-curled by ``rest_curl`` (0.03 rad per joint, 10 degrees over a finger), so an open hand reads
-about 0.03, and the bending beyond it is the pressure's.
+curled by ``rest_curl`` (0.01 rad per joint, 3.4 degrees over a finger, the tips 3 mm in), so
+an open hand reads about 0.01, and the bending beyond it is the pressure's.
 
 IMU glove ``arapi13``: Arapi's rule (back of the palm + 3 per finger, at 1/6, 1/2 and 5/6 of
 each finger on its dorsal side) on four fingers. Hand geoms do not collide with each other.
@@ -66,20 +66,20 @@ class Choi4HandSpec:
     positions are on the palmar face; the opposing finger's is relative to its carriage.
     """
 
-    palm_half_size: tuple[float, float, float] = (0.055, 0.04, 0.0125)
+    palm_half_size: tuple[float, float, float] = (0.0625, 0.04, 0.0125)
     palm_mass: float = 0.25
-    grasp_centre_x: float = 0.055  # the plate's centre, midway between the finger rows
+    grasp_centre_x: float = 0.0575  # midway between the finger rows
     n_segments: int = 6
     radius: float = 0.009
     fingers: tuple[tuple[str, ChainSpec], ...] = (
         ("opposing", _finger(0.0, 0.0, 1.0)),
-        ("left", _finger(0.100, 0.027, -1.0)),
-        ("middle", _finger(0.100, 0.0, -1.0)),
-        ("right", _finger(0.100, -0.027, -1.0)),
+        ("left", _finger(0.115, 0.030, -1.0)),
+        ("middle", _finger(0.115, 0.0, -1.0)),
+        ("right", _finger(0.115, -0.030, -1.0)),
     )
-    carriage_x: float = 0.010  # rest position of the opposing finger's carriage along x
+    carriage_x: float = 0.0  # rest position of the opposing finger's carriage along x
     carriage_mass: float = 0.04
-    slide_stroke: float = 0.025  # m, travel of the linear sliding wrist at maximum pressure
+    slide_stroke: float = 0.030  # m, travel of the linear sliding wrist at maximum pressure
     slide_damping: float = 10.0  # N s/m (about 0.6 of critical for carriage + finger)
     piston_area: float = 1.0e-4  # m^2
     # PneuFlex beam and chamber, as the RBO-like hand's
@@ -92,7 +92,7 @@ class Choi4HandSpec:
     inflation_timeconst: float = 0.15
     damping_time: float = 0.08
     joint_armature: float = 1.0e-3
-    rest_curl: float = 0.03  # rad per joint of the moulded, unpressurised finger
+    rest_curl: float = 0.01  # rad per joint of the moulded, unpressurised finger
     hyperextension: float = 0.15
     limit_margin: float = 1.5
     imu_fractions: tuple[float, float, float] = (1 / 6, 1 / 2, 5 / 6)
