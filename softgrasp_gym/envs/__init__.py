@@ -8,6 +8,7 @@ import gymnasium as gym
 TASKS: tuple[tuple[str, str, int], ...] = (
     ("softgrasp/GraspLift-v0", "softgrasp_gym.envs.grasp_lift:GraspLiftEnv", 700),
     ("softgrasp/SlipHold-v0", "softgrasp_gym.envs.slip_hold:SlipHoldEnv", 400),
+    ("softgrasp/GraspPose-v0", "softgrasp_gym.envs.grasp_pose:GraspPoseEnv", 840),
 )
 
 
