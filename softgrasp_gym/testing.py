@@ -47,6 +47,12 @@ ALLOWED_WARNINGS: tuple[tuple[str, str], ...] = (
     ("It seems that your observation imu is an image", "imu is a time series, not an image"),
     ("It seems that your observation space imu is an image", "imu is a time series, not an image"),
     ("The minimal resolution for an image is 36x36", "imu is a time series, not an image"),
+    # GraspPose-v0's ``voxels`` is the paper's (1, 32, 32, 32) occupancy grid, channel first
+    # for a 3-D CNN; SB3's MultiInputPolicy flattens it, a custom extractor takes it as is.
+    (
+        "Your observation voxels has an unconventional shape",
+        "voxels is a 3-D occupancy grid (channel, x, y, z) for 3-D CNNs",
+    ),
 )
 
 

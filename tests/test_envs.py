@@ -121,6 +121,7 @@ def test_clone_continues_bit_identically(env_id, options, clone):
 
 # -- actions ----------------------------------------------------------------------------
 BAD_ACTIONS = ("nan", "inf", "-inf", "short", "long", "batched", "scalar")
+BAD_DISCRETE_ACTIONS = ("nan", "inf", "-inf", "fraction", "negative", "beyond", "vector")
 
 
 def bad_action(kind: str, n: int) -> tuple[np.ndarray, str]:
@@ -137,13 +138,33 @@ def bad_action(kind: str, n: int) -> tuple[np.ndarray, str]:
     return bad[kind]
 
 
+def bad_discrete_action(kind: str, n: int) -> tuple[object, str]:
+    """A malformed action for a ``Discrete(n)`` space and the error it must raise."""
+    bad = {
+        "nan": (np.nan, "NaN or inf"),
+        "inf": (np.inf, "NaN or inf"),
+        "-inf": (-np.inf, "NaN or inf"),
+        "fraction": (0.5, "not an integer"),
+        "negative": (-1, "not an integer"),
+        "beyond": (n, "not an integer"),
+        "vector": (np.zeros(2), "shape (2,)"),
+    }
+    return bad[kind]
+
+
+def _bad_and_good(space, index: int) -> tuple[object, str, object]:
+    """The ``index``-th bad action of the space's kind, its error and a valid action."""
+    if isinstance(space, gym.spaces.Discrete):
+        return (*bad_discrete_action(BAD_DISCRETE_ACTIONS[index], space.n), np.int64(space.n // 2))
+    return (*bad_action(BAD_ACTIONS[index], space.shape[0]), np.full(space.shape, 0.3, dtype=np.float32))
+
+
 @cases
-@pytest.mark.parametrize("kind", BAD_ACTIONS)
-def test_invalid_action_raises_and_steps_nothing(env_id, options, kind):
+@pytest.mark.parametrize("index", range(len(BAD_ACTIONS)), ids=[f"{a}|{b}" for a, b in zip(BAD_ACTIONS, BAD_DISCRETE_ACTIONS)])
+def test_invalid_action_raises_and_steps_nothing(env_id, options, index):
     env, twin = make(env_id, options), make(env_id, options)
-    action, message = bad_action(kind, env.action_space.shape[0])
+    action, message, good = _bad_and_good(env.action_space, index)
     env.reset(seed=5), twin.reset(seed=5)
-    good = np.full(env.action_space.shape, 0.3, dtype=np.float32)
     env.step(good), twin.step(good)
     before = sim_snapshot(env)
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
@@ -159,6 +180,14 @@ def test_out_of_range_actions_are_clipped(env_id, options):
     wild.reset(seed=6), tame.reset(seed=6)
     space = copy.deepcopy(wild.action_space)
     space.seed(6)
+    if isinstance(space, gym.spaces.Discrete):  # categories are not clipped: out of range is an error
+        for value in (space.start - 1, space.start + space.n, 5 * space.n):
+            with pytest.raises(ValueError, match=f"action {float(value)!r} is not an integer"):
+                wild.step(value)
+        for step in range(10):
+            action = space.sample()
+            assert_bit_identical(wild.step(action), tame.step(action), f"step {step}")
+        return
     for step in range(10):
         action = np.full(space.shape, 5.0, dtype=np.float32) if step == 0 else 5.0 * space.sample()
         clipped = np.clip(action, -1.0, 1.0)

@@ -21,8 +21,11 @@ from softgrasp_gym.tasks.options import TaskOptions
 RENDER_SIZE = (240, 320)  # height, width
 
 
-def check_action(action: Any, space: spaces.Box) -> np.ndarray:
-    """Validate an action before anything is stepped, then clip it into the space."""
+def check_action(action: Any, space: spaces.Box | spaces.Discrete) -> np.ndarray:
+    """Validate an action before anything is stepped, then clip it into a Box space (a
+    Discrete action outside the space is an error: categories are not clipped)."""
+    if isinstance(space, spaces.Discrete):
+        return _check_discrete(action, space)
     array = np.asarray(action, dtype=np.float64)
     if array.shape != space.shape:
         raise ValueError(f"action has shape {array.shape}, expected {space.shape}")
@@ -30,6 +33,22 @@ def check_action(action: Any, space: spaces.Box) -> np.ndarray:
         bad = np.flatnonzero(~np.isfinite(array)).tolist()
         raise ValueError(f"action contains NaN or inf at indices {bad}: {array.tolist()}")
     return np.clip(array, space.low, space.high)
+
+
+def _check_discrete(action: Any, space: spaces.Discrete) -> np.ndarray:
+    try:
+        array = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"action {action!r} is not a number") from None
+    if array.shape != ():
+        raise ValueError(f"action has shape {array.shape}, expected () (one index of {space})")
+    value = float(array)
+    if not np.isfinite(value):
+        raise ValueError(f"action contains NaN or inf: {value}")
+    lo, hi = int(space.start), int(space.start + space.n)
+    if value != int(value) or not lo <= value < hi:
+        raise ValueError(f"action {value!r} is not an integer in [{lo}, {hi})")
+    return np.array(int(value), dtype=np.int64)
 
 
 class SoftGraspEnv(gym.Env):
