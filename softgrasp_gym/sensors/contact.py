@@ -25,7 +25,9 @@ first hand contact are measured by ``benchmarks/contact_detection.py``
 
 :func:`fingertip_imus` finds each finger's most distal IMU of a glove layout from the
 hand's blueprint (no hand is named), and :func:`contact_profile` turns a window of
-fingertip samples into the chapter's ``a(t) in R^5`` profile.
+fingertip samples into the chapter's ``a(t) in R^5`` profile: signed, along each sensor's
+``z`` axis, so that the chapter's covariation ``integral a^T alpha_i`` compares shapes (of
+non-negative magnitudes it would rank the recorded profiles by their energy alone).
 """
 
 from __future__ import annotations
@@ -148,7 +150,8 @@ def fingertip_imus(
 
 
 def contact_profile(window: np.ndarray, baseline: np.ndarray) -> np.ndarray:
-    """The chapter's profile ``a(t)``: per sample and fingertip, the magnitude of the
-    accelerometer's deviation from its free-motion mean (``(T, n_tips, 3)`` samples and a
-    ``(n_tips, 3)`` baseline -> ``(T, n_tips)``, m/s^2)."""
-    return np.linalg.norm(np.asarray(window, dtype=float) - baseline[None], axis=2)
+    """The chapter's profile ``a(t) in R^5``: per sample and fingertip, the accelerometer's
+    deviation from its free-motion baseline along the sensor's ``z`` axis (the phalanx's
+    dorsal normal, along which a touch on the pad pushes): ``(T, n_tips, 3)`` samples and a
+    ``(n_tips, 3)`` baseline -> ``(T, n_tips)``, m/s^2, signed."""
+    return np.asarray(window, dtype=float)[:, :, 2] - np.asarray(baseline, dtype=float)[None, :, 2]

@@ -88,9 +88,9 @@ class ChapterTask(Task):
         e = self.episode
         return ObjectPlacement(e["object"], e["mass"], e["friction"], yaw=self.config.yaw)
 
-    def begin_grasp(self, p: Primitive, travel: float, chooser=None) -> None:
-        """Start executing ``p`` from the current state (the wrist at its start pose)."""
-        envelope, tips = self.hand_geometry(self.episode["object"])
+    def begin_grasp(self, object_name: str, p: Primitive, travel: float, chooser=None) -> None:
+        """Start executing ``p`` on ``object_name`` from the current state (the wrist at its start)."""
+        envelope, tips = self.hand_geometry(object_name)
         self.grasp = PrimitiveGrasp(self.sim, p, tips, envelope.palm_centre, travel, self.timing, chooser)
         self.primitive = p
         self._rest_height = float(self.sim.object_pose()[0][2])

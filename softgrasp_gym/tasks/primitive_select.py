@@ -141,7 +141,7 @@ class PrimitiveSelect(ChapterTask):
         self.labels = self.labeler.update(self.sim)
         if p.reaction == "covariation":
             self._chooser = CovariationChooser(self.sim.blueprint.hand.name, p.name, self.control_dt)
-        self.begin_grasp(p, travel, self._chooser)
+        self.begin_grasp(self.episode["object"], p, travel, self._chooser)
 
     def task_info(self) -> dict[str, Any]:
         info = super().task_info()

@@ -114,7 +114,7 @@ class ReactiveAdapt(ChapterTask):
     def start(self, rng: np.random.Generator) -> None:
         super().start(rng)
         p, _, _, travel = self._plan
-        self.begin_grasp(p, travel)
+        self.begin_grasp(self.episode["object"], p, travel)
         self._reset_steps = 0
         self._preroll_error = ""
         while not self.grasp.needs_adaptation:
