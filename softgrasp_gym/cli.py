@@ -10,6 +10,7 @@ import sys
 from softgrasp_gym import render as render_cli
 from softgrasp_gym.arguments import json_object, positive_int, seed
 from softgrasp_gym.datasets import cli as dataset_cli
+from softgrasp_gym.grasp_pose import cli as grasp_pose_cli
 from softgrasp_gym.io import OutputError, check_writable
 from softgrasp_gym.models.hands import HANDS
 
@@ -24,6 +25,7 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     render_cli.add_parser(sub)
     dataset_cli.add_parser(sub)
+    grasp_pose_cli.add_parser(sub)
     # parsed by softgrasp_gym.predictor.cli, imported only when run (it needs torch)
     predictor = sub.add_parser(
         "predictor", help="failure predictors: train, evaluate (needs the train extra)",
@@ -178,6 +180,8 @@ def main(argv: list[str] | None = None) -> int:
         return render_cli.run(args, _parser())
     elif args.command == "dataset":
         return dataset_cli.run(args, _parser())
+    elif args.command == "grasp-pose":
+        return grasp_pose_cli.run(args, _parser())
     elif args.command == "predictor":
         from softgrasp_gym.predictor.cli import main as predictor_main
 

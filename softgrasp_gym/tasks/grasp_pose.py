@@ -21,6 +21,7 @@ APPROACH_SPEED = 0.15  # m/s
 CONTACT_FORCE = 3.0  # N: a guarded approach stops when the wrist force changes this much
 MOVE_TIME = 4.0  # s: a pre-grasp not reached by then (outside the workspace) is approached from where the hand is
 SETTLE_TIME = 0.2  # s still at the pre-grasp before the approach (the force baseline)
+REACHED = (0.01, 0.05)  # m, rad: the wrist counts as at its pre-grasp within these
 CLOSE_TIME = 1.0  # s
 LIFT_HEIGHT = 0.10  # m
 LIFT_SPEED = 0.10  # m/s
@@ -65,6 +66,7 @@ class PoseExecutor:
         pre = grasp - STANDOFF * self.approach
         self.waypoints = [np.array([pre[0], pre[1], max(pre[2], HOME_HEIGHT)]), pre]
         self.phase, self.clock, self.travel, self.baseline = "move", 0.0, 0.0, None
+        self.reached: bool | None = None  # the wrist within REACHED of the pre-grasp when the settle ends
 
     def _palm_target(self) -> np.ndarray:
         pos, _ = self.sim.wrist_target()
@@ -92,6 +94,9 @@ class PoseExecutor:
             self._steer(self.grasp - STANDOFF * self.approach)
             if self.clock >= SETTLE_TIME - 1e-9:
                 self.phase, self.baseline = "approach", self.sim.wrist_wrench()[:3]
+                (pos, quat), (target, target_quat) = self.sim.wrist_pose(), self.sim.wrist_target()
+                angle = np.linalg.norm(_rotation_to(quat, target_quat))
+                self.reached = bool(np.linalg.norm(pos - target) < REACHED[0] and angle < REACHED[1])
         elif self.phase == "approach":
             force = self.sim.wrist_wrench()[:3]
             if np.linalg.norm(force - self.baseline) > CONTACT_FORCE or self.travel >= STANDOFF + PRESS_DEPTH:
@@ -156,7 +161,9 @@ class GraspPose(Task):
     ``truncated`` at 840 steps (12 s) or on a physics error.
 
     Info: as GraspLift-v0 plus ``grasp_pose`` (``index``, ``direction``, ``wrist_deg``; ``None``
-    before the first step), ``grasp_point`` (m, world), ``phase``, ``lift_height``,
+    before the first step), ``grasp_point`` (m, world), ``phase``, ``pregrasp_reached`` (the
+    wrist within 1 cm and 0.05 rad of the pre-grasp when the approach starts; ``None`` before),
+    ``lift_height``,
     ``held_time``, ``is_success``; at reset ``n_points`` (object points in the view).
 
     Version history:
@@ -238,6 +245,7 @@ class GraspPose(Task):
             "grasp_pose": dict(self._pose),
             "grasp_point": self._grasp_point.copy(),
             "phase": phase,
+            "pregrasp_reached": self._executor.reached,
             "lift_height": gain,
             "held_time": self._held_steps * self.control_dt,
             "is_success": self._success,
