@@ -23,6 +23,7 @@ FORBIDDEN = {
     "controllers": ("softgrasp_gym.tasks", "softgrasp_gym.envs", "softgrasp_gym.agents"),
     "tasks": ("softgrasp_gym.envs", "softgrasp_gym.agents", "gymnasium.core", "gymnasium.Env"),
     "envs": ("softgrasp_gym.agents",),
+    "batched": ("softgrasp_gym.agents",),
     "datasets": ("softgrasp_gym.agents",),
     "demo.py": ("softgrasp_gym.agents",),
 }
