@@ -25,6 +25,7 @@ import mujoco
 
 from softgrasp_gym.models.arms import ARMS, ArmBlueprint
 from softgrasp_gym.models.hands.base import Hand, HandBlueprint
+from softgrasp_gym.models.registry import build_registered
 
 #: The hand's wrist frame in the flange frame: x = flange x, y = -flange y, z = -flange z.
 WRIST_BRACKET_QUAT = (0.0, 1.0, 0.0, 0.0)
@@ -87,17 +88,7 @@ Mount = FloatingMount | ArmMount
 
 def make_arm(value):
     """An arm builder from a registered name or an arm spec instance."""
-    if isinstance(value, str):
-        if value not in ARMS:
-            raise ValueError(f"unknown arm {value!r}; expected one of {sorted(ARMS)}")
-        return ARMS[value]()
-    for arm in ARMS.values():
-        if isinstance(value, arm.spec_type):
-            return arm(value)
-    raise ValueError(
-        f"arm must be one of {sorted(ARMS)} or an arm spec "
-        f"({', '.join(a.spec_type.__name__ for a in ARMS.values())}), got {value!r}"
-    )
+    return build_registered(value, ARMS, "arm")
 
 
 def resolve_mount(value) -> Mount:
