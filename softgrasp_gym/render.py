@@ -33,7 +33,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     render.add_argument("--seed", type=seed, default=0, help="reset seed, in [0, 2**32)")
     video = render.add_argument_group("video options (with --video)")
     video.add_argument("--policy", default="scripted",
-                       help="scripted (GraspLift-v0) | random | no_reaction | max_grip | predictor_trigger | PATH.zip")
+                       help="scripted (GraspLift-v0) | random | no_reaction | max_grip | predictor_trigger | "
+                            "POLICY_DIR (softgrasp export-policy) | PATH.zip (with --trust-pickle)")
     video.add_argument("--env", default=GRASP_LIFT, help=f"env id (default {GRASP_LIFT})")
     video.add_argument("--env-options", type=json_object, default={}, help="gym.make options as JSON")
     video.add_argument("--predictor", default=None, help="predictor of predictor_trigger (name or directory)")
@@ -43,10 +44,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
                             f"default {DEFAULT_FPS['gif']})")
     video.add_argument("--steps", type=positive_int, default=None, help="stop after this many steps (default: the episode's end)")
     video.add_argument("--imu-panel", action="store_true", help="draw the glove signals beside the frames")
+    video.add_argument("--trust-pickle", action="store_true",
+                       help="allow an SB3 .zip policy: loading it runs code pickled into it (trusted files only)")
     return render
 
 
-VIDEO_ONLY = ("policy", "env", "env_options", "predictor", "fps", "steps", "imu_panel")
+VIDEO_ONLY = ("policy", "env", "env_options", "predictor", "fps", "steps", "imu_panel", "trust_pickle")
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -63,7 +66,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
     try:
         report = record_episode(args.video, args.policy, args.env, env_options=options, seed=args.seed, fps=args.fps,
-                                imu_panel=args.imu_panel, max_steps=args.steps, predictor=args.predictor)  # fmt: skip
+                                imu_panel=args.imu_panel, max_steps=args.steps, predictor=args.predictor,
+                                trust_pickle=args.trust_pickle)  # fmt: skip
     except ValueError as error:  # softgrasp_gym.io.OutputError is one
         sub.error(str(error))
     print(f"wrote {report.path}: {report.frames} frames of {report.width}x{report.height} at {report.fps} fps, "

@@ -158,6 +158,7 @@ def record_episode(
     imu_panel: bool = False,
     max_steps: int | None = None,
     predictor: str | None = None,
+    trust_pickle: bool = False,
 ) -> VideoReport:
     """Play one seeded episode and write it as a video.
 
@@ -173,6 +174,7 @@ def record_episode(
         imu_panel: draw the glove signals beside each frame.
         max_steps: stop after this many steps (default: the episode's end).
         predictor: the predictor of ``predictor_trigger``.
+        trust_pickle: allow an SB3 ``.zip`` policy (loading it unpickles code; refused otherwise).
 
     Raises:
         ValueError: a bad argument or an output that cannot be written (checked before
@@ -204,7 +206,7 @@ def record_episode(
     else:
         from softgrasp_gym.agents.evaluation import load_policy
 
-        loaded = load_policy(policy, env_id, options, seed, predictor)
+        loaded = load_policy(policy, env_id, options, seed, predictor, trust_pickle=trust_pickle)
     env = gym.make(env_id, render_mode="rgb_array", **options)
     if loaded is not None:
         env = loaded.setup.wrap(env)

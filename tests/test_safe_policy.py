@@ -123,7 +123,12 @@ def test_a_pickle_payload_is_refused_without_the_flag_and_nothing_runs(run, tmp_
                      "--root", str(root), "--episodes", "1"]) == 2
     assert cli.main(["export-policy", "--model", str(model), "--out", str(tmp_path / "out")]) == 2
     assert "--trust-pickle" in capsys.readouterr().err
+    video = tmp_path / "episode.gif"
+    with pytest.raises(SystemExit) as exit_code:  # the render command's parser reports it
+        cli.main(["render", "--video", str(video), "--policy", str(model), "--env", ENV_ID, "--steps", "2"])
+    assert exit_code.value.code == 2 and "--trust-pickle" in capsys.readouterr().err
     assert not marker.exists() and not (root / "results").exists() and not (tmp_path / "out").exists()
+    assert not video.exists()
     # the payload is live: trusting the file runs it (then SB3 fails on the garbage space)
     with pytest.warns(UserWarning, match="unpickles code"), contextlib.suppress(Exception):
         load_policy(str(model), ENV_ID, {}, trust_pickle=True)
