@@ -1,6 +1,6 @@
 """Record the 13 basis adaptation profiles of the covariation reaction (controllers/data/adaptations.npz).
 
-For each hand, covariation primitive (Top, Top-left, Top-right, Lateral) and basis adaptation
+For each registered hand, covariation primitive (Top, Top-left, Top-right, Lateral) and basis adaptation
 ``i``, the start is misplaced by ``-BASIS[i]`` (the situation adaptation ``i`` corrects) on
 household *training* objects of a kind labelled with that primitive, the approach runs until
 the glove detects the contact and the fingertip profile over ``T`` (0.2 s) is recorded, with
@@ -30,13 +30,13 @@ from softgrasp_gym.controllers.primitives import hand_axes, object_box, primitiv
 from softgrasp_gym.controllers.reactions import approach_basis
 from softgrasp_gym.io import atomic_path, atomic_write_text
 from softgrasp_gym.leaderboard import git_commit
+from softgrasp_gym.models.hands import HANDS
 from softgrasp_gym.models.household import KIND_BY_NAME, PLACEMENT_YAWS, TRAIN_OBJECTS, YAW_JITTER
 from softgrasp_gym.models.objects import OBJECTS
 from softgrasp_gym.sim import ObjectPlacement
 from softgrasp_gym.tasks.options import TaskOptions
 from softgrasp_gym.tasks.reactive_adapt import ReactiveAdapt
 
-HANDS = ("softhand", "rbo")
 
 
 def training_placements(name: str) -> list[tuple[str, float]]:

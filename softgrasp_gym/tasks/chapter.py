@@ -42,6 +42,7 @@ class ChapterTask(Task):
         super().__init__(options)
         self._hands: dict[str, tuple[HandEnvelope, tuple[int, ...]]] = {}
         self._reach: dict[str, ArmWrist] = {}
+        self.n_tips = len(self.hand_geometry(options.objects[0])[1])  # one fingertip IMU per finger
 
     # -- hand geometry, per compiled model --------------------------------------------------
     def hand_geometry(self, object_name: str) -> tuple[HandEnvelope, tuple[int, ...]]:

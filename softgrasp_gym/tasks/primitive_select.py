@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from softgrasp_gym.controllers.covariation import CovariationChooser
+from softgrasp_gym.controllers.covariation import CovariationChooser, load_templates
 from softgrasp_gym.controllers.primitives import PRIMITIVE_NAMES, PRIMITIVES
 from softgrasp_gym.models.household import draw_configuration
 from softgrasp_gym.models.objects import OBJECTS
@@ -89,6 +89,13 @@ class PrimitiveSelect(ChapterTask):
     """
 
     option_defaults = {"objects": "household_train"}
+
+    def __init__(self, options) -> None:
+        super().__init__(options)
+        hand = self.sim.compiled(options.objects[0]).blueprint.hand.name
+        for p in PRIMITIVES:  # a clear error now, not at the first covariation primitive
+            if p.reaction == "covariation":
+                load_templates(hand, p.name)
 
     def action_space(self) -> spaces.Discrete:
         return spaces.Discrete(len(PRIMITIVES))
