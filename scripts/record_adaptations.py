@@ -1,6 +1,7 @@
 """Record the 13 basis adaptation profiles of the covariation reaction (controllers/data/adaptations.npz).
 
-For each registered hand, covariation primitive (Top, Top-left, Top-right, Lateral) and basis adaptation
+For each registered hand (in its first glove layout: a hand's layouts share the fingertip
+IMUs), covariation primitive (Top, Top-left, Top-right, Lateral) and basis adaptation
 ``i``, the start is misplaced by ``-BASIS[i]`` (the situation adaptation ``i`` corrects) on
 household *training* objects of a kind labelled with that primitive, the approach runs until
 the glove detects the contact and the fingertip profile over ``T`` (0.2 s) is recorded, with
@@ -36,6 +37,7 @@ from softgrasp_gym.models.objects import OBJECTS
 from softgrasp_gym.sim import ObjectPlacement
 from softgrasp_gym.tasks.options import TaskOptions
 from softgrasp_gym.tasks.reactive_adapt import ReactiveAdapt
+from softgrasp_gym.testing import hand_layouts
 
 
 
@@ -78,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     jobs = [(h, p) for h in HANDS for p in COVARIATION_PRIMITIVES]
     bar = tqdm(total=len(jobs) * len(BASIS) * (args.recordings + args.eval), unit="recording")
     for hi, hand in enumerate(HANDS):
-        task = ReactiveAdapt(TaskOptions.from_kwargs({"hand": hand, "objects": [o.spec.name for o in TRAIN_OBJECTS]}))
+        options = {"hand": hand, "imu_layout": hand_layouts(hand)[0], "objects": [o.spec.name for o in TRAIN_OBJECTS]}
+        task = ReactiveAdapt(TaskOptions.from_kwargs(options))
         dt = task.control_dt
         for pi, name in enumerate(COVARIATION_PRIMITIVES):
             places = training_placements(name)
