@@ -56,8 +56,8 @@ class ReactiveAdapt(ChapterTask):
         (ReactiveAdaptContinuous-v0): the move itself, 1 = 40 mm per axis (clipped).
 
     Observation space (``Dict``):
-        as GraspLift-v0, plus ``profile`` (``(14, n_fingers)`` float32: the fingertip
-        profile, m/s^2, signed), ``primitive`` (4, one-hot over Top, Top-left, Top-right, Lateral),
+        as GraspLift-v0, plus ``profile`` (``(14 * n_fingers,)`` float32: the fingertip
+        profile ``(14, n_fingers)``, m/s^2, signed, flattened time-major), ``primitive`` (4, one-hot over Top, Top-left, Top-right, Lateral),
         ``detected`` (1 if the glove felt the contact) and ``decided``.
 
     Reward: ``success`` (1 once: lifted 12 cm and held 5 s).
@@ -84,7 +84,7 @@ class ReactiveAdapt(ChapterTask):
 
     def observation_space(self) -> spaces.Dict:
         entries = dict(super().observation_space().spaces)
-        entries["profile"] = spaces.Box(-np.inf, np.inf, shape=(PROFILE_SAMPLES, self.n_tips), dtype=np.float32)
+        entries["profile"] = spaces.Box(-np.inf, np.inf, shape=(PROFILE_SAMPLES * self.n_tips,), dtype=np.float32)
         entries["primitive"] = spaces.Box(0.0, 1.0, shape=(len(COVARIATION_PRIMITIVES),), dtype=np.float32)
         entries["detected"] = spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32)
         return spaces.Dict(entries)
@@ -147,7 +147,7 @@ class ReactiveAdapt(ChapterTask):
 
     def observation(self) -> dict[str, np.ndarray]:
         obs = super().observation()
-        obs["profile"] = self.grasp.profile.astype(np.float32)
+        obs["profile"] = self.grasp.profile.astype(np.float32).ravel()
         obs["primitive"] = one_hot(COVARIATION_PRIMITIVES.index(self.primitive.name), len(COVARIATION_PRIMITIVES))
         obs["detected"] = np.array([float(bool(self.grasp.detected))], dtype=np.float32)
         return obs
