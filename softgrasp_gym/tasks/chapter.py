@@ -97,6 +97,8 @@ class ChapterTask(Task):
         self._rest_height = float(self.sim.object_pose()[0][2])
 
     def start(self, rng: np.random.Generator) -> None:
+        c = self.config
+        self.episode["configuration"] = {"yaw": c.yaw, "error": list(c.error), "label": c.label}
         self.grasp: PrimitiveGrasp | None = None
         self.primitive: Primitive | None = None
         self._held_steps = 0
@@ -130,7 +132,6 @@ class ChapterTask(Task):
     def task_info(self) -> dict[str, Any]:
         grasp = self.grasp
         return {
-            "configuration": {"yaw": self.config.yaw, "error": list(self.config.error), "label": self.config.label},
             "primitive": "" if self.primitive is None else self.primitive.name,
             "grasp_phase": "" if grasp is None else grasp.phase,
             "detected": None if grasp is None else grasp.detected,
