@@ -142,6 +142,12 @@ class ChapterTask(Task):
             "is_success": self._success,
         }
 
+    def info(self, extra: dict[str, Any]) -> dict[str, Any]:
+        info = super().info(extra)
+        config = info["configuration"]
+        info["configuration"] = {**config, "error": list(config["error"])}  # infos share nothing
+        return info
+
     def failure_info(self) -> dict[str, Any]:
         return {**self.task_info(), "is_success": False}
 
