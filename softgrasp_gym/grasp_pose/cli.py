@@ -11,6 +11,7 @@ import argparse
 import pathlib
 
 from softgrasp_gym.arguments import positive_int, seed
+from softgrasp_gym.io import check_writable
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -40,6 +41,33 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
     info = gsub.add_parser("info", help="validate a labelled-grasps file and print its summary")
     info.add_argument("--data", required=True, type=pathlib.Path)
+
+    train = gsub.add_parser("train", help="train the 3-D CNN or the FCN baseline on augmented training grids")
+    train.add_argument("--arch", required=True, choices=("choi-3dcnn", "fcn"))
+    train.add_argument("--data", required=True, type=pathlib.Path, help="labelled grasps of the training split")
+    train.add_argument("--out", required=True, type=pathlib.Path, help="checkpoint directory")
+    train.add_argument("--epochs", type=positive_int, default=15)
+    train.add_argument("--batch-size", type=positive_int, default=64)
+    train.add_argument("--seed", type=seed, default=0, help="initial weights and batch order, in [0, 2**32)")
+    train.add_argument("--threads", type=positive_int, default=2, help="torch CPU threads")
+    train.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+
+    evaluate = gsub.add_parser("evaluate", help="direction and wrist accuracy of every method on the test grids, "
+                                                "noise and occlusion sweeps (JSON, table, plot)")  # fmt: skip
+    evaluate.add_argument("--data", required=True, type=pathlib.Path, help="labelled grasps of the test split")
+    evaluate.add_argument("--train-data", required=True, type=pathlib.Path, help="the training split (for the SVM)")
+    evaluate.add_argument("--cnn", required=True, type=pathlib.Path, help="3-D CNN checkpoint directory")
+    evaluate.add_argument("--fcn", required=True, type=pathlib.Path, help="FCN checkpoint directory")
+    evaluate.add_argument("--out", required=True, type=pathlib.Path, help="output directory")
+    evaluate.add_argument("--seed", type=seed, default=0, help="RAND's draws and the perturbations")
+
+    success = gsub.add_parser("success", help="grasp the unseen objects with the 3-D CNN's poses, RAND's and PCA's")
+    success.add_argument("--cnn", required=True, type=pathlib.Path, help="3-D CNN checkpoint directory")
+    success.add_argument("--tries", type=positive_int, default=10, help="placements per object (default 10)")
+    success.add_argument("--seed", type=seed, default=2, help="root seed of the placements")
+    success.add_argument("--hand", default="choi4", choices=sorted(HANDS))
+    success.add_argument("--out", required=True, type=pathlib.Path, help="output .json")
+    success.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return parser
 
 
@@ -49,6 +77,15 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     sub = next(a for a in sub._actions if isinstance(a, argparse._SubParsersAction)).choices[args.grasp_pose_command]
     from softgrasp_gym.grasp_pose import dataset
 
+    if args.grasp_pose_command in ("train", "evaluate", "success"):
+        from softgrasp_gym.grasp_pose import commands
+
+        try:
+            check_writable(args.out, directory=args.grasp_pose_command != "success")
+            print(getattr(commands, args.grasp_pose_command)(args))
+        except ValueError as error:  # bad files or checkpoints, unwritable outputs
+            sub.error(str(error))
+        return 0
     if args.grasp_pose_command == "generate":
         try:
             report = dataset.generate(args.split, args.per_object, args.seed, args.out, hand=args.hand,

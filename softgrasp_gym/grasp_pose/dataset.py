@@ -27,10 +27,10 @@ bool (the pre-grasp reached), ``object`` ``(N,)`` str, ``env_seed`` ``(N,)`` int
 **Samples** (:func:`samples`): the grids the networks see. Per instance, its grid (labels: the
 6 directions, a direction being right when any of its wrist angles succeeded, and the top
 grasp's 4 wrist angles) and the grid turned for each side direction (labels: that direction's
-4 wrist angles only); a mask says which of the 10 outputs a sample labels. ``augment=True``
-adds the paper's augmentation: the y-mirrored world (grids mirrored, labels permuted) and 14
-translations of every grid (by 1 and 2 voxels along +-x and +-y, 1 voxel along the 4
-diagonals, 1 and 2 voxels up): 2 x 15 = 30 grids for each.
+4 wrist angles only); a mask says which of the 10 outputs a sample labels. The paper's
+augmentation: ``mirror`` adds the y-mirrored world (grids mirrored, labels permuted),
+``shifts`` 14 translations of every grid (by 1 and 2 voxels along +-x and +-y, 1 voxel along the
+4 diagonals, 1 and 2 voxels up): with both, 2 x 15 = 30 grids for each.
 """
 
 from __future__ import annotations
@@ -373,8 +373,9 @@ def _instance_samples(grid: np.ndarray, success: np.ndarray, voxel_size: float):
     return out
 
 
-def samples(labels: GraspLabels, augment: bool = False, voxel_size: float | None = None) -> Samples:
-    """The network samples of a file (see the module doc); ``augment`` adds mirrors and shifts."""
+def samples(labels: GraspLabels, mirror: bool = False, shifts: bool = False, voxel_size: float | None = None) -> Samples:
+    """The network samples of a file (see the module doc); ``mirror`` adds the mirrored world,
+    ``shifts`` the 14 translations of every grid (both: the paper's augmentation)."""
     from softgrasp_gym.sensors.depth import VOXEL_SIZE
 
     voxel_size = VOXEL_SIZE if voxel_size is None else voxel_size
@@ -382,13 +383,13 @@ def samples(labels: GraspLabels, augment: bool = False, voxel_size: float | None
     mirror_d, mirror_w = np.array(poses.MIRROR_DIRECTION), np.array(poses.MIRROR_WRIST)
     for i, (grid, success) in enumerate(zip(labels.grids, labels.success)):
         worlds = [(grid, success)]
-        if augment:  # the mirrored world: success'[d', w'] = success[d, w]
+        if mirror:  # the mirrored world: success'[d', w'] = success[d, w]
             mirrored = np.zeros_like(success)
             mirrored[mirror_d[:, None], mirror_w[None, :]] = success
             worlds.append((poses.mirror_grid(grid), mirrored))
         for world_grid, world_success in worlds:
             for g, target, mask, kind in _instance_samples(world_grid, world_success, voxel_size):
-                for shift in ((0, 0, 0), *SHIFTS) if augment else ((0, 0, 0),):
+                for shift in ((0, 0, 0), *SHIFTS) if shifts else ((0, 0, 0),):
                     grids.append(poses.shift_grid(g, shift) if any(shift) else g)
                     targets.append(target)
                     masks.append(mask)

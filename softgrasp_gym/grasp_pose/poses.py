@@ -97,7 +97,8 @@ def direction_grid(grid: VoxelGrid, direction: int) -> VoxelGrid:
 def grasp_point(grid: VoxelGrid, direction: int) -> np.ndarray:
     """Where the palm meets the object (grid frame): the first occupied voxel along ``a`` on
     the line through the grid's centre (top: the centre column; sides: at half the object's
-    height), or the voxels nearest that line if it misses; the point is that voxel's face.
+    height), or the voxels nearest that line if it misses; the point is that voxel's face (the
+    mean of the voxels tied for first, as when the line runs between voxels).
 
     Raises ValueError on an empty grid.
     """
@@ -112,8 +113,9 @@ def grasp_point(grid: VoxelGrid, direction: int) -> np.ndarray:
     offset = centres - through
     distance = np.linalg.norm(offset - np.outer(offset @ a, a), axis=1)
     near = distance <= max(distance.min(), 0.5 * grid.voxel_size) + 1e-9
-    first = np.flatnonzero(near)[np.argmin(offset[near] @ a)]
-    return centres[first] - 0.5 * grid.voxel_size * a / np.abs(a).max()
+    along = offset @ a
+    first = near & (along <= along[near].min() + 1e-9)  # the line may run between voxels: all of them
+    return centres[first].mean(axis=0) - 0.5 * grid.voxel_size * a / np.abs(a).max()
 
 
 def mirror_grid(grid: np.ndarray) -> np.ndarray:

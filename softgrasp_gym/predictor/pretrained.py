@@ -37,6 +37,12 @@ PRETRAINED_SHA256: dict[str, str] = {
 }
 
 
+#: Shipped grasp-pose networks (Choi et al. 2018's 3-D CNN), under ``weights/<name>/``, loaded by
+#: :func:`softgrasp_gym.predictor.voxnet.load_pretrained`: name -> what it is, name -> sha256.
+GRASP_POSE_PRETRAINED: dict[str, str] = {}
+GRASP_POSE_SHA256: dict[str, str] = {}
+
+
 def pretrained_dir(name: str) -> pathlib.Path:
     """The packaged checkpoint directory of ``name``."""
     if name not in PRETRAINED:
@@ -55,4 +61,4 @@ def load_pretrained(name: str, device: str | torch.device = "cpu") -> tuple[IMUN
     return load(pretrained_dir(name), device=device, sha256=PRETRAINED_SHA256[name])
 
 
-__all__ = ["PRETRAINED", "PRETRAINED_SHA256", "load_pretrained", "pretrained_dir"]
+__all__ = ["GRASP_POSE_PRETRAINED", "GRASP_POSE_SHA256", "PRETRAINED", "PRETRAINED_SHA256", "load_pretrained", "pretrained_dir"]

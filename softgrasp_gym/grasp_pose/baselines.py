@@ -1,0 +1,79 @@
+"""The paper's baselines: RAND, the principal-axis heuristic (PCA) and an SVM on the flattened
+grid (scikit-learn). Each gives scores ``(n, 10)`` for grids ``(n, 32, 32, 32)``: 6 directions
+then 4 wrist angles, the highest score being the choice (the FCN is a network:
+:class:`~softgrasp_gym.predictor.voxnet.GraspPoseFCN`).
+
+PCA: the principal axis ``p`` is the first principal component of the occupied voxels'
+centres. The direction scores ``-|a . p|``: approach across the object's long axis (ties, as for
+an upright object, go to the first in :data:`~softgrasp_gym.grasp_pose.poses.DIRECTIONS`
+order after a 1e-3 preference for each earlier direction). The wrist scores ``-|c . p|`` for
+the closing axis ``c`` of each wrist angle of a top grasp in the grid's frame (a turned grid is
+a top grasp): close across the long axis. An empty grid scores 0 everywhere.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from softgrasp_gym.grasp_pose import poses
+from softgrasp_gym.grasp_pose.dataset import N_OUT, Samples
+
+TOP_CLOSING = np.stack([poses.closing_axis(0, w) for w in range(len(poses.WRIST_ANGLES))])
+TIE_BREAK = 1e-3
+
+
+def rand_scores(n: int, rng: np.random.Generator) -> np.ndarray:
+    """Uniform random scores: a uniformly random direction and wrist angle."""
+    return rng.random((n, N_OUT))
+
+
+def principal_axis(grid: np.ndarray) -> np.ndarray | None:
+    """Unit first principal axis of the occupied voxels (None for fewer than 2)."""
+    points = np.argwhere(grid > 0).astype(float)
+    if len(points) < 2:
+        return None
+    centred = points - points.mean(axis=0)
+    return np.linalg.svd(centred, full_matrices=False)[2][0]
+
+
+def pca_scores(grids: np.ndarray) -> np.ndarray:
+    """The principal-axis heuristic's scores (see the module doc)."""
+    scores = np.zeros((len(grids), N_OUT))
+    preference = -TIE_BREAK * np.arange(len(poses.DIRECTIONS))
+    for i, grid in enumerate(grids):
+        axis = principal_axis(grid)
+        if axis is None:
+            continue
+        scores[i, :6] = -np.abs(poses.APPROACH @ axis) + preference
+        scores[i, 6:] = -np.abs(TOP_CLOSING @ axis)
+    return scores
+
+
+class GridSVM:
+    """One linear SVM (``sklearn.svm.LinearSVC``) per output on the flattened grid, each fitted on
+    the samples that label that output; scores are their decision values."""
+
+    def __init__(self, C: float = 1.0, max_iter: int = 5000, seed: int = 0) -> None:
+        self.C, self.max_iter, self.seed = C, max_iter, seed
+        self.models: list = []
+
+    def fit(self, samples: Samples) -> GridSVM:
+        from sklearn.svm import LinearSVC
+
+        self.models = []
+        x = samples.grids.reshape(len(samples), -1).astype(np.float32)
+        for k in range(N_OUT):
+            rows = samples.mask[:, k]
+            y = samples.targets[rows, k] > 0.5
+            if y.all() or not y.any():  # one class only: a constant decision
+                self.models.append(float(y.all()) * 2.0 - 1.0)
+                continue
+            model = LinearSVC(C=self.C, max_iter=self.max_iter, random_state=self.seed)
+            self.models.append(model.fit(x[rows], y))
+        return self
+
+    def scores(self, grids: np.ndarray) -> np.ndarray:
+        if not self.models:
+            raise ValueError("fit the SVM first")
+        x = grids.reshape(len(grids), -1).astype(np.float32)
+        return np.stack([np.full(len(x), m) if isinstance(m, float) else m.decision_function(x) for m in self.models], 1)
