@@ -198,6 +198,10 @@ def test_generation_is_resumable_and_refuses_foreign_parts(tmp_path, fake_labell
     resumed = dataset.load_labels(out)
     np.testing.assert_array_equal(resumed.grids, labels.grids)
     np.testing.assert_array_equal(resumed.success, labels.success)
+    fake_labeller.clear()  # resuming a finished file does nothing; another seed is refused
+    assert dataset.generate("train", 2, 5, out, resume=True, progress=False).ran == 0 and fake_labeller == []
+    with pytest.raises(dataset.GraspDatasetError, match="other settings"):
+        dataset.generate("train", 2, 6, out, resume=True, progress=False)
     parts.mkdir()
     dataset._write_part(parts, 0, {**header, "root_seed": 6}, fake_instance("train", 0, 6, 2, "choi4"))
     with pytest.raises(dataset.GraspDatasetError, match="another generation"):

@@ -215,6 +215,13 @@ def generate(split: str, per_object: int, root_seed: int, out, hand: str = "choi
     header = {"schema_version": SCHEMA_VERSION, "split": split, "hand": hand, "root_seed": root_seed,
               "per_object": per_object}  # fmt: skip
     n = len(objects) * per_object
+    if resume and out.exists() and not parts.exists():  # a finished run: check it is this one
+        labels = load_labels(out)
+        differs = {k: (labels.attrs.get(k), v) for k, v in header.items() if labels.attrs.get(k) != v}
+        if differs or len(labels) != n:
+            raise GraspDatasetError(f"{out} was made with other settings {differs or {'instances': len(labels)}}; "
+                                    "use --overwrite")  # fmt: skip
+        return GenerationReport(out, n, 0, n, 0, int(labels.errors.sum()), time.perf_counter() - t0)
     if overwrite and parts.exists():
         shutil.rmtree(parts)
     todo, reused, regenerated = list(range(n)), 0, 0
