@@ -71,11 +71,11 @@ def make_policy(spec: str, env: gym.Env):
     if kind == "sb3":
         from stable_baselines3 import DQN, PPO
 
-        from softgrasp_gym.agents.primitives import reaction_observation
+        from softgrasp_gym.wrappers.primitives import reaction_features
 
-        algo = DQN if "dqn" in pathlib.Path(arg).parent.name else PPO
-        model = algo.load(arg, device="cpu")
-        return lambda obs, info: model.predict(reaction_observation(obs), deterministic=True)[0]
+        run = json.loads((pathlib.Path(arg).parent / "run.json").read_text())
+        model = {"dqn": DQN, "ppo": PPO}[run["algo"]].load(arg, device="cpu")
+        return lambda obs, info: model.predict(reaction_features(obs), deterministic=True)[0]
     raise ValueError(f"unknown policy {spec!r}")
 
 

@@ -6,6 +6,9 @@
   45 deg) and adds ``obs["rgb"]`` (``uint8 (H, W, 3)``) or ``obs["depth"]`` (``float32 (H, W,
   1)``, metres from the camera); the image stays that of the reset for the episode (the
   choice is made on it). Rendering needs an OpenGL backend (``MUJOCO_GL=egl`` headless).
+* :class:`ReactionFeatures` ``(env)``: ReactiveAdapt's observation reduced to what the
+  chapter's reaction sees, one float32 vector: the fingertip profile, the primitive
+  (one-hot) and whether the contact was detected.
 * :class:`OneDecision` ``(env)``: one step per episode. Both tasks take their decision at
   the first step and ignore later actions; this wrapper plays the rest of the episode
   inside that step (repeating the action) and returns its final observation, the summed
@@ -39,7 +42,7 @@ class ObjectView(gym.ObservationWrapper):
         image = (spaces.Box(0, 255, shape=shape, dtype=np.uint8) if mode == "rgb"
                  else spaces.Box(*DEPTH_RANGE, shape=shape, dtype=np.float32))
         self.observation_space = spaces.Dict({**env.observation_space.spaces, mode: image})
-        self._renderer: mujoco.Renderer | None = None
+        self._renderers: dict[int, mujoco.Renderer] = {}  # one per compiled scene (one per object type)
         self._image: np.ndarray | None = None
 
     def reset(self, **kwargs):
@@ -50,17 +53,16 @@ class ObjectView(gym.ObservationWrapper):
     def render_view(self) -> np.ndarray:
         """The image of the current scene from :data:`VIEW`."""
         sim = self.env.unwrapped.sim
-        if self._renderer is None or self._renderer.model is not sim.model:
-            if self._renderer is not None:
-                self._renderer.close()
-            self._renderer = mujoco.Renderer(sim.model, *self.size)
+        renderer = self._renderers.get(id(sim.model))
+        if renderer is None or renderer.model is not sim.model:
+            renderer = self._renderers[id(sim.model)] = mujoco.Renderer(sim.model, *self.size)
             if self.mode == "depth":
-                self._renderer.enable_depth_rendering()
+                renderer.enable_depth_rendering()
         camera = mujoco.MjvCamera()
         lookat, camera.distance, camera.azimuth, camera.elevation = VIEW
         camera.lookat[:] = lookat
-        self._renderer.update_scene(sim.data, camera=camera)
-        frame = self._renderer.render()
+        renderer.update_scene(sim.data, camera=camera)
+        frame = renderer.render()
         if self.mode == "rgb":
             return frame.copy()
         return np.clip(frame, *DEPTH_RANGE).astype(np.float32)[..., None]
@@ -69,15 +71,35 @@ class ObjectView(gym.ObservationWrapper):
         return {**observation, self.mode: self._image.copy()}
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers = {}
         super().close()
 
     def __getstate__(self):
         state = self.__dict__.copy()
-        state["_renderer"] = None
+        state["_renderers"] = {}
         return state
+
+
+REACTION_KEYS = ("profile", "primitive", "detected")
+
+
+class ReactionFeatures(gym.ObservationWrapper):
+    """ReactiveAdapt's ``profile``, ``primitive`` and ``detected``, concatenated (float32)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        size = sum(int(np.prod(env.observation_space[k].shape)) for k in REACTION_KEYS)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float32)
+
+    def observation(self, observation):
+        return reaction_features(observation)
+
+
+def reaction_features(observation: dict[str, np.ndarray]) -> np.ndarray:
+    """:class:`ReactionFeatures` of one observation."""
+    return np.concatenate([np.asarray(observation[k], dtype=np.float32).ravel() for k in REACTION_KEYS])
 
 
 class OneDecision(gym.Wrapper):
