@@ -8,7 +8,9 @@ Episode ``i`` is reset with the ``i``-th seed of ``SeedSequence(root_seed).spawn
   made from training rollouts by ``scripts/primitive_results.py``), ``classifier:DIR`` (the
   RGB classifier of ``scripts/train_primitive_classifier.py``);
 * ReactiveAdapt: ``adapt:I`` (basis adaptation ``I``; 0 = no reaction), ``covariation``,
-  ``sb3:ZIP`` (a model trained by ``scripts/train_reaction.py``, on the ``OneDecision`` view).
+  ``correction`` (privileged: the basis adaptation nearest to undoing the configuration's
+  localisation error, what a perfect reaction would pick), ``sb3:ZIP`` (a model trained by
+  ``scripts/train_reaction.py``, on the ``OneDecision`` view).
 
 Each record: seed, object, kind, label, yaw, error, primitive, adaptation, success, dropped,
 unavailable, detected, the detection step and MuJoCo's first hand contact (object or table)
@@ -68,6 +70,8 @@ def make_policy(spec: str, env: gym.Env):
     if kind == "covariation":
         policy = baselines.Covariation(env.unwrapped.sim.blueprint.hand.name)
         return lambda obs, info: int(policy.predict({k: v[None] for k, v in obs.items()})[0][0])
+    if kind == "correction":
+        return correction
     if kind == "sb3":
         from stable_baselines3 import DQN, PPO
 
@@ -77,6 +81,18 @@ def make_policy(spec: str, env: gym.Env):
         model = {"dqn": DQN, "ppo": PPO}[run["algo"]].load(arg, device="cpu")
         return lambda obs, info: model.predict(reaction_features(obs), deterministic=True)[0]
     raise ValueError(f"unknown policy {spec!r}")
+
+
+def correction(obs, info) -> int:
+    """The basis adaptation nearest to the move that undoes the localisation error (the start
+    was planned on an object believed ``error`` away from where it is)."""
+    from softgrasp_gym.controllers.covariation import BASIS
+    from softgrasp_gym.controllers.primitives import hand_axes, primitive
+    from softgrasp_gym.controllers.reactions import approach_basis
+
+    p = primitive(info["primitive"])
+    move = approach_basis(p, hand_axes(p)) @ -np.array([*info["configuration"]["error"], 0.0])
+    return int(np.argmin(np.linalg.norm(BASIS - move, axis=1)))
 
 
 def first_contact(sim) -> bool:

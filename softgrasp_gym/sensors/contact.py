@@ -20,8 +20,8 @@ fingers settle) plus noise; a touch jolts it within a sample or two.
 The baseline at the detection is kept (:attr:`FingertipContactDetector.mean`): the
 contact profile is measured against it. The detector sees only what the glove reports (the
 noisy ``sim.glove.reading``); its detection delay and false-detection rate against MuJoCo's
-first hand contact are measured by ``benchmarks/contact_detection.py``
-(docs/primitives/contact_detection.md).
+first hand contact are measured on the benchmark rollouts (``scripts/primitive_rollouts.py``
+records both, ``scripts/primitive_results.py`` tabulates them in docs/primitives/RESULTS.md).
 
 :func:`fingertip_imus` finds each finger's most distal IMU of a glove layout from the
 hand's blueprint (no hand is named), and :func:`contact_profile` turns a window of

@@ -114,6 +114,7 @@ class ReactiveAdapt(ChapterTask):
     def start(self, rng: np.random.Generator) -> None:
         super().start(rng)
         p, _, _, travel = self._plan
+        self.episode["primitive"] = p.name
         self.begin_grasp(self.episode["object"], p, travel)
         self._reset_steps = 0
         self._preroll_error = ""

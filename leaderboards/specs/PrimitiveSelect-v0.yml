@@ -1,0 +1,39 @@
+# Benchmark spec of softgrasp/PrimitiveSelect-v0 (read by softgrasp_gym.leaderboard.load_spec).
+# spec_version is bumped whenever anything below changes; env_version ties it to the env.
+spec_version: 1
+env_id: softgrasp/PrimitiveSelect-v0
+env_version: 0
+env_options: {}            # the task's defaults: SoftHand, arapi16 glove, floating wrist
+root_seed: 20261313        # episode seeds: numpy SeedSequence(root_seed).spawn(episodes)
+episodes: 111             # the 111 test configurations (one per episode, drawn from its seed)
+object_split:
+  name: household-test
+  objects:
+    - household_test_box0_rough
+    - household_test_ball0_rough
+    - household_test_fruit0_rough
+    - household_test_bar0_smooth
+    - household_test_bar1_smooth
+    - household_test_bar2_smooth
+    - household_test_roll0_rough
+    - household_test_roll1_smooth
+    - household_test_cube0_smooth
+    - household_test_cube1_smooth
+    - household_test_cube2_smooth
+    - household_test_stick0_smooth
+    - household_test_stick1_smooth
+    - household_test_stick2_rough
+    - household_test_stick3_rough
+    - household_test_flat0_smooth
+    - household_test_flat1_rough
+    - household_test_flat2_smooth
+    - household_test_tray0_rough
+    - household_test_tray1_rough
+    - household_test_tray2_rough
+    - household_test_bottle0_rough
+    - household_test_bottle1_smooth
+    - household_test_carton0_rough
+metrics:
+  success_rate: {direction: higher, kind: rate}
+  drop_rate: {direction: lower, kind: rate}
+primary: success_rate
