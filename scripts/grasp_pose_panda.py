@@ -32,8 +32,7 @@ def main() -> None:
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("docs/grasp_pose/panda.json"))
     args = parser.parse_args()
     labels = load_labels(args.labels)
-    per_object = labels.attrs["per_object"]
-    rows = [j * per_object for j in range(args.objects)]
+    rows = list(range(args.objects))  # the first placement of each object
     reached = np.zeros((len(rows), poses.N_POSES), dtype=bool)
     success = np.zeros_like(reached)
     for r, i in enumerate(tqdm(rows, desc="placements")):

@@ -4,8 +4,9 @@
 #   git worktree add --detach /tmp/gp HEAD && cd /tmp/gp && PYTHONPATH=$PWD bash scripts/grasp_pose_pipeline.sh
 #
 # Needs the train extra and a clean committed tree (the commit is recorded in docs/grasp_pose/COMMIT).
-# Sized for a shared 2-core machine: labels ~1.5 h (220 placements x 24 grasps, 2 workers), the
-# 3-D CNN ~30 min (15 epochs of 21 600 grids), the FCN ~5 min, evaluation ~10 min, grasps ~10 min.
+# Sized for a shared 2-core machine: labels ~2 h (110 placements x 24 grasps, 2 workers, on a
+# loaded machine), the 3-D CNN ~30 min (15 epochs of 10 800 grids), the FCN ~5 min, evaluation
+# ~10 min, grasps ~10 min.
 # Re-run it after a physics change: the labels are simulated, nothing is tuned to them.
 set -euo pipefail
 DATA=${DATA:-data/grasp_pose}
@@ -17,8 +18,8 @@ if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
 fi
 mkdir -p "$DATA" "$OUT"
 sg() { nice -n 10 "$PY" -m softgrasp_gym.cli grasp-pose "$@"; }
-sg generate --split train --per-object 12 --seed 0 --out "$DATA/train.h5" --workers 2 --resume
-sg generate --split test --per-object 10 --seed 1 --out "$DATA/test.h5" --workers 2 --resume
+sg generate --split train --per-object 6 --seed 0 --out "$DATA/train.h5" --workers 2 --resume
+sg generate --split test --per-object 5 --seed 1 --out "$DATA/test.h5" --workers 2 --resume
 sg info --data "$DATA/train.h5" > "$OUT/labels_train.txt"
 sg info --data "$DATA/test.h5" > "$OUT/labels_test.txt"
 sg train --arch choi-3dcnn --data "$DATA/train.h5" --out "$DATA/choi-3dcnn" --epochs 15 --seed 0

@@ -160,7 +160,7 @@ def fake_instance(split, index, root_seed, per_object, hand):
     rng = np.random.default_rng([root_seed, index])
     return {"grid": box_grid((10, 12, 0), (14 + index % 5, 18, 6 + index)), "success": rng.random((6, 4)) < 0.3,
             "errors": np.zeros((6, 4), bool), "reached": np.ones((6, 4), bool),
-            "object": dataset.split_objects(split)[index // per_object], "env_seed": dataset.instance_seed(root_seed, index),
+            "object": dataset.split_objects(split)[index % 10], "env_seed": dataset.instance_seed(root_seed, index),
             "n_points": 100 + index, "mass": 0.1}  # fmt: skip
 
 
@@ -182,7 +182,7 @@ def test_generation_is_resumable_and_refuses_foreign_parts(tmp_path, fake_labell
     labels = dataset.load_labels(out)
     assert len(labels) == 20 and fake_labeller == list(range(20))
     np.testing.assert_array_equal(labels.success[7], fake_instance("train", 7, 5, 2, "choi4")["success"])
-    assert labels.objects[7] == "gp_flat_box_rough"  # per_object 2: instance 7 is the fourth object
+    assert labels.objects[7] == "gp_tube_smooth" and labels.objects[17] == "gp_tube_smooth"  # the objects take turns
     with pytest.raises(dataset.GraspDatasetError, match="already exists"):
         dataset.generate("train", 2, 5, out, progress=False)
     # a killed run: some parts, one of them corrupt; --resume redoes only what is missing or bad

@@ -3,8 +3,9 @@ every object placement, written crash-safely, read back validated, augmented at 
 
 **Instances.** A split (``train``: the 10 objects of ``grasp_pose_train``; ``test``: the 10
 unseen objects of ``grasp_pose_test``) with ``per_object`` placements per object has
-``10 * per_object`` instances; instance ``i`` is object ``i // per_object`` placed by the env
-seed :func:`instance_seed` ``(root_seed, i)`` (yaw uniform, ``GraspPose-v0``'s reset). Each
+``10 * per_object`` instances; instance ``i`` is object ``i % 10`` (the objects take turns, so
+any first ``10 k`` instances cover every object ``k`` times) placed by the env seed
+:func:`instance_seed` ``(root_seed, i)`` (yaw uniform, ``GraspPose-v0``'s reset). Each
 instance is reset 24 times with that seed (the same placement and voxel grid, checked) and
 played once per pose through :class:`~softgrasp_gym.grasp_pose.wrappers.GraspPoseBandit`,
 with noise-free IMUs (the glove plays no part in the labels). A pose is labelled successful
@@ -101,7 +102,7 @@ def label_instance(split: str, index: int, root_seed: int, per_object: int, hand
     from softgrasp_gym.grasp_pose.wrappers import GraspPoseBandit
 
     objects = split_objects(split)
-    name = objects[index // per_object]
+    name = objects[index % len(objects)]
     seed = instance_seed(root_seed, index)
     env = GraspPoseBandit(gym.make("softgrasp/GraspPose-v0", objects=name, hand=hand, imu_layout=hand_layout(hand),
                                    imu_noise=False))  # fmt: skip
