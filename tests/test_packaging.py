@@ -33,6 +33,7 @@ def test_wheel_has_one_top_level_name(tmp_path):
     assert "softgrasp_gym/agents/hyperparams/ppo.yml" in names
     assert "softgrasp_gym/predictor/weights/MODEL_CARD.md" in names  # the shipped weights travel too
     assert "softgrasp_gym/leaderboard_schema.json" in names  # the results JSON Schema
+    assert "softgrasp_gym/controllers/data/adaptations.npz" in names  # the covariation reaction's recordings
     assert {"softgrasp_gym/leaderboard_assets/leaderboard.js", "softgrasp_gym/leaderboard_assets/leaderboard.css"} <= set(names)
     for name in PRETRAINED:
         for part in ("model.safetensors", "model.safetensors.sha256", "config.json"):
