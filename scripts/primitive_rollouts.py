@@ -68,7 +68,7 @@ def make_policy(spec: str, env: gym.Env):
         policy = baselines.ConstantAdaptation(int(arg))
         return lambda obs, info: policy.index
     if kind == "covariation":
-        policy = baselines.Covariation(env.unwrapped.sim.blueprint.hand.name)
+        policy = baselines.Covariation(env.unwrapped.options.hand_name)
         return lambda obs, info: int(policy.predict({k: v[None] for k, v in obs.items()})[0][0])
     if kind == "correction":
         return correction
