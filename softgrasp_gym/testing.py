@@ -7,6 +7,16 @@ registry (every task x every hand x every IMU layout the hand supports).
         assert check_registered_env(env_id, **options) == []
         check_determinism(env_id, seed=0, **options)
 
+The PettingZoo envs (:data:`softgrasp_gym.multiagent.ENVS`) have their counterparts: every
+PettingZoo test of ``pettingzoo.test`` over real episodes, for every env x hand x IMU layout x
+mount (PettingZoo, the ``multiagent`` extra, is imported only by these):
+
+    from softgrasp_gym.testing import pettingzoo_cases, check_pettingzoo_env, check_pettingzoo_determinism
+
+    for name, options in pettingzoo_cases():
+        assert check_pettingzoo_env(name, **options) == []
+        check_pettingzoo_determinism(name, seed=0, **options)
+
 Stable-Baselines3 is optional: it is imported only by :func:`check_registered_env`.
 """
 
@@ -179,6 +189,97 @@ def check_determinism(env_id: str, seed: int, n_steps: int = 200, **options: Any
     try:
         for step, (a, b) in enumerate(zip(*(rollout(env, seed, n_steps) for env in envs))):
             assert_bit_identical(a, b, f"{env_id} {options} seed={seed} record {step} (0 = reset)")
+    finally:
+        for env in envs:
+            env.close()
+
+# -- PettingZoo ----------------------------------------------------------------------------
+#: (substring of the warning message, why it is allowed) for :func:`check_pettingzoo_env`.
+ALLOWED_PETTINGZOO_WARNINGS: tuple[tuple[str, str], ...] = (
+    # PettingZoo's naming advice ("player_0"): the agents are the paper's two roles, holder
+    # and helper, and their names say which arm is which.
+    ("We recommend agents to be named in the format", "agents are named by their role (holder, helper)"),
+    # The two roles observe and act differently by design (a glove and a grip; an arm).
+    ("Agents have different observation space sizes", "the holder and the helper observe different things"),
+    ("Agents have different action space sizes", "the holder and the helper act differently"),
+)
+
+
+def pettingzoo_envs() -> dict[str, Any]:
+    """Every PettingZoo env of the suite: name -> module (``parallel_env``, ``env``, ``raw_env``)."""
+    from softgrasp_gym.multiagent import ENVS
+
+    return dict(ENVS)
+
+
+def pettingzoo_cases() -> Iterator[tuple[str, dict[str, Any]]]:
+    """Yield ``(name, options)`` for every PettingZoo env x hand x IMU layout of that hand x mount."""
+    for name in pettingzoo_envs():
+        for hand in sorted(HANDS):
+            for layout in hand_layouts(hand):
+                for mount in mounts():
+                    yield name, {"hand": hand, "imu_layout": layout, "mount": mount}
+
+
+def check_pettingzoo_env(
+    name: str,
+    *,
+    num_cycles: int = 10,
+    allowed: Sequence[tuple[str, str]] = ALLOWED_PETTINGZOO_WARNINGS,
+    check_render: bool = True,
+    **options: Any,
+) -> list[warnings.WarningMessage]:
+    """Run PettingZoo's checks on env ``name`` made with ``options``, over ``num_cycles`` cycles.
+
+    ``parallel_api_test``, ``api_test`` (AEC), ``parallel_seed_test``, ``seed_test``,
+    ``max_cycles_test`` and, with ``check_render``, ``render_test`` (``rgb_array``; needs an
+    OpenGL backend, ``MUJOCO_GL=egl`` on a headless machine; PettingZoo's test builds the env
+    with ``render_mode="human"`` only to read its render modes, which these envs do not offer,
+    so that build gets none). A failing check raises. Returns the warnings recorded meanwhile
+    that ``allowed`` does not cover (a clean env returns ``[]``).
+    """
+    import functools
+    import types
+
+    from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, parallel_seed_test, render_test, seed_test
+
+    module = pettingzoo_envs()[name]
+    parallel = functools.partial(module.parallel_env, **options)
+    aec = functools.partial(module.env, **options)
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        for run in (lambda: parallel_api_test(parallel(), num_cycles=num_cycles),
+                    lambda: api_test(aec(), num_cycles=num_cycles),
+                    lambda: parallel_seed_test(parallel, num_cycles=num_cycles),
+                    lambda: seed_test(aec, num_cycles=num_cycles),
+                    lambda: max_cycles_test(types.SimpleNamespace(parallel_env=parallel, env=aec))):
+            run()
+        if check_render:
+            render_test(lambda render_mode=None: aec(render_mode=None if render_mode == "human" else render_mode))
+    return [w for w in record if not _is_allowed(str(w.message), allowed)]
+
+
+def check_pettingzoo_determinism(name: str, seed: int, n_steps: int = 100, **options: Any) -> None:
+    """Two parallel envs made with the same options and seed, stepped with the same seeded
+    random actions, must give bit-identical observations, rewards, flags and infos (resets
+    after an episode ends included). Raises AssertionError naming the first differing step."""
+    module = pettingzoo_envs()[name]
+    envs = [module.parallel_env(**options) for _ in range(2)]
+    spaces_ = [{agent: copy.deepcopy(env.action_space(agent)) for agent in env.possible_agents} for env in envs]
+    try:
+        records = []
+        for env, action_spaces in zip(envs, spaces_):
+            for i, space in enumerate(action_spaces.values()):
+                space.seed(seed + i)
+            run = [env.reset(seed=seed)]
+            for _ in range(n_steps):
+                if not env.agents:
+                    run.append(env.reset())
+                    continue
+                run.append(env.step({agent: action_spaces[agent].sample() for agent in env.agents}))
+            records.append(run)
+        for step, (a, b) in enumerate(zip(*records)):
+            assert_bit_identical(a, b, f"{name} {options} seed={seed} record {step} (0 = reset)")
     finally:
         for env in envs:
             env.close()

@@ -8,6 +8,7 @@ import gymnasium as gym
 TASKS: tuple[tuple[str, str, int], ...] = (
     ("softgrasp/GraspLift-v0", "softgrasp_gym.envs.grasp_lift:GraspLiftEnv", 700),
     ("softgrasp/SlipHold-v0", "softgrasp_gym.envs.slip_hold:SlipHoldEnv", 400),
+    ("softgrasp/DualArmRecovery-v0", "softgrasp_gym.envs.dual_arm_recovery:DualArmRecoveryEnv", 800),
     ("softgrasp/GraspPose-v0", "softgrasp_gym.envs.grasp_pose:GraspPoseEnv", 840),
     ("softgrasp/PrimitiveSelect-v0", "softgrasp_gym.envs.primitive_select:PrimitiveSelectEnv", 1400),
     ("softgrasp/ReactiveAdapt-v0", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptEnv", 1100),

@@ -9,7 +9,9 @@ base (a tendon, slack unless a failure scenario shortens it).
 One accelerometer and one gyroscope are added per IMU site of the chosen glove layout, hand
 after hand, in that order, so each hand's slice of ``sensordata`` reshapes to
 ``(n_imu, 6)``; then one force and one torque sensor per hand at its wrist (the interaction
-between the palm and the mount, in the palm frame).
+between the palm and the mount, in the palm frame); then, for each hand built with
+``palm_touch=True``, a touch sensor over its palmar face (``<name>/palm_touch``: the normal
+force of the contacts on the palm's inner face, N).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from softgrasp_gym.models.mounts import FloatingMount, Mount, MountBlueprint, at
 from softgrasp_gym.models.objects import OBJECTS, ObjectBlueprint, build_object
 
 IMU_RATE_HZ = 70.0
+PALM_TOUCH_DEPTH = 0.005  # m either side of the palm's inner face that the palm touch sensor covers
 SINGLE_HAND = "hand"  # entity name of the hand in single-hand scenes
 SINGLE_OBJECT = "object"  # entity name of the object in single-object scenes
 
@@ -63,6 +66,7 @@ class Manipulator:
     name: str
     hand: Hand
     mount: Mount = FloatingMount()
+    palm_touch: bool = False  # add a touch sensor over the palm's inner face (``name/palm_touch``)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,6 +78,7 @@ class ManipulatorBlueprint:
     mount: MountBlueprint
     imu_sites: tuple[str, ...]
     wrench_sensors: tuple[str, str]  # force, torque at the wrist
+    touch_sensor: str | None = None  # the palm touch sensor, if the manipulator has one
 
 
 @dataclasses.dataclass(frozen=True)
@@ -223,12 +228,14 @@ def compose_scene(
                 spec.add_sensor(name=f"{site}_{kind}", type=sensor_type, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
         blueprints[name] = (hand, mount, sites)
     manipulator_blueprints = {}
+    by_name = {m.name: m for m in manipulators}
     for name, (hand, mount, sites) in blueprints.items():
         site = f"{name}/wrist_ft"
         for kind, sensor_type in (("force", mujoco.mjtSensor.mjSENS_FORCE), ("torque", mujoco.mjtSensor.mjSENS_TORQUE)):
             spec.add_sensor(name=f"{site}_{kind}", type=sensor_type, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
+        touch = _add_palm_touch(spec, name, hand) if by_name[name].palm_touch else None
         manipulator_blueprints[name] = ManipulatorBlueprint(
-            name, hand, mount, sites, (f"{site}_force", f"{site}_torque")
+            name, hand, mount, sites, (f"{site}_force", f"{site}_torque"), touch
         )
     return spec, SceneBlueprint(
         manipulators=manipulator_blueprints,
@@ -236,6 +243,27 @@ def compose_scene(
         object_types=dict(objects),
         tethers=tethers,
     )
+
+
+def _add_palm_touch(spec: mujoco.MjSpec, name: str, hand: HandBlueprint) -> str:
+    """A touch sensor whose box site spans the inner (``-z``) faces of the palm's box geoms,
+    ``PALM_TOUCH_DEPTH`` either side: it reads the normal force of the contacts there (N)."""
+    palm = spec.body(hand.palm_body)
+    boxes = [g for g in palm.geoms if g.name in hand.palm_geoms and g.type == mujoco.mjtGeom.mjGEOM_BOX]
+    if not boxes:
+        raise ValueError(f"hand {hand.name!r} has no box geom in its palm body {hand.palm_body!r} for a touch sensor")
+    low = [min(g.pos[i] - g.size[i] for g in boxes) for i in range(2)]
+    high = [max(g.pos[i] + g.size[i] for g in boxes) for i in range(2)]
+    face = min(g.pos[2] - g.size[2] for g in boxes)
+    site = palm.add_site(
+        name=f"{name}/palm_touch",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[(low[0] + high[0]) / 2, (low[1] + high[1]) / 2, face],
+        size=[(high[0] - low[0]) / 2, (high[1] - low[1]) / 2, PALM_TOUCH_DEPTH],
+        rgba=[0.0, 0.0, 0.0, 0.0],
+    )
+    spec.add_sensor(name=site.name, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+    return site.name
 
 
 def build_scene(

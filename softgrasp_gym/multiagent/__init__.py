@@ -1,0 +1,24 @@
+"""PettingZoo environments of the suite (the ``multiagent`` extra: ``pip install 'softgrasp-gym[multiagent]'``).
+
+| module | agents | task |
+|---|---|---|
+| :mod:`~softgrasp_gym.multiagent.dual_arm_recovery_v0` | ``holder``, ``helper`` | a second arm catches an object slipping out of the first hand (Averta et al. 2021; :mod:`softgrasp_gym.tasks.dual_arm_recovery`) |
+
+Each module follows PettingZoo's layout: ``parallel_env(**options)`` (a ``ParallelEnv``),
+``env(**options)`` (an ``AECEnv`` in PettingZoo's order-enforcing wrapper) and
+``raw_env(**options)``. :data:`ENVS` lists them (name -> module): the registry that
+:mod:`softgrasp_gym.testing` runs PettingZoo's checks over. Training both agents with
+Stable-Baselines3: :mod:`softgrasp_gym.agents.multiagent_training`.
+"""
+
+try:
+    import pettingzoo  # noqa: F401
+except ImportError as error:  # pragma: no cover - depends on the install
+    raise ImportError("softgrasp_gym.multiagent needs PettingZoo: pip install 'softgrasp-gym[multiagent]'") from error
+
+from softgrasp_gym.multiagent import dual_arm_recovery_v0
+
+#: name -> module, every PettingZoo env of the suite
+ENVS = {dual_arm_recovery_v0.NAME: dual_arm_recovery_v0}
+
+__all__ = ["ENVS", "dual_arm_recovery_v0"]
