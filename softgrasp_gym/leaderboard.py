@@ -37,13 +37,24 @@ DIRECTIONS = ("higher", "lower")
 KINDS = ("rate", "mean")
 CONFIDENCE = 0.95
 BOOTSTRAP_RESAMPLES = 10_000
-#: metric name -> the per-episode record field it averages
+#: metric name -> the per-episode record field it averages. A field may be ``None`` in a
+#: record: that episode does not count for the metric (a conditional rate or mean, e.g. the
+#: regrasps among correctly classified slips); the results give each metric's ``n``, and a
+#: metric no episode counts for has ``value`` and ``ci95`` ``null`` (shown as n/a).
 METRIC_FIELDS = {
     "success_rate": "success",
     "drop_rate": "dropped",
     "crush_rate": "crushed",
     "mean_effort": "mean_effort",
     "mean_return": "return",
+    # DualArmRecovery-v0 (softgrasp_gym.agents.recovery_evaluation): Averta et al. 2021's figures
+    "online_accuracy": "correct",
+    "regrasp_rate": "regrasp_failure",
+    "regrasp_correct_rate": "regrasp_correct",
+    "regrasp_central_rate": "regrasp_central",
+    "regrasp_lateral_rate": "regrasp_lateral",
+    "false_intervention_rate": "false_intervention",
+    "trigger_to_contact_s": "trigger_to_contact",
 }
 
 
@@ -155,15 +166,20 @@ def bootstrap_mean(values: np.ndarray, seed: int, resamples: int = BOOTSTRAP_RES
     return float(ci.low), float(ci.high)
 
 
-def metric_values(spec: BenchmarkSpec, records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+def metric_values(spec: BenchmarkSpec, records: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Each metric's value, 95 % interval and ``n``, over the records whose field is not None."""
     out = {}
     for metric in spec.metrics:
-        values = np.array([float(r[METRIC_FIELDS[metric.name]]) for r in records])
+        field = METRIC_FIELDS[metric.name]
+        values = np.array([float(r[field]) for r in records if r[field] is not None])
+        if len(values) == 0:
+            out[metric.name] = {"value": None, "ci95": None, "n": 0}
+            continue
         if metric.kind == "rate":
             low, high = wilson(int(values.sum()), len(values))
         else:
             low, high = bootstrap_mean(values, spec.root_seed)
-        out[metric.name] = {"value": float(values.mean()), "ci95": [low, high]}
+        out[metric.name] = {"value": float(values.mean()), "ci95": [low, high], "n": len(values)}
     return out
 
 
@@ -191,6 +207,10 @@ def validate_results(doc: Any, spec: BenchmarkSpec | None = None, where: str = "
     if len(doc["seeds"]) != doc["episodes"]:
         raise ValueError(f"{where}: 'seeds' must list {doc['episodes']} integer episode seeds, got {len(doc['seeds'])}")
     for name, entry in doc["metrics"].items():
+        if entry["value"] is None or entry["ci95"] is None:
+            if not (entry["value"] is None and entry["ci95"] is None and entry.get("n", 0) == 0):
+                raise ValueError(f"{where}: metric {name!r} is n/a only with value and ci95 null and n 0, got {entry!r}")
+            continue
         low, high = entry["ci95"]
         if not low <= entry["value"] <= high:
             raise ValueError(f"{where}: metric {name!r} needs a number inside its [low, high] ci95, got {entry!r}")
@@ -338,10 +358,15 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     return path
 
 
-def fmt_metric(entry: dict[str, Any]) -> str:
-    """``value [low, high]`` to 3 decimals."""
+def fmt_metric(entry: dict[str, Any], episodes: int | None = None) -> str:
+    """``value [low, high]`` to 3 decimals (``n/a`` for a metric no episode counts for), and
+    ``(n=...)`` when fewer than ``episodes`` episodes count for it."""
+    if entry["value"] is None:
+        return "n/a"
     low, high = entry["ci95"]
-    return f"{entry['value']:.3f} [{low:.3f}, {high:.3f}]"
+    n = entry.get("n")
+    share = f" (n={n})" if episodes is not None and n is not None and n < episodes else ""
+    return f"{entry['value']:.3f} [{low:.3f}, {high:.3f}]{share}"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -351,8 +376,9 @@ class Table:
     spec: BenchmarkSpec
     docs: tuple[dict[str, Any], ...]
 
-    def groups(self) -> dict[str, tuple[int, dict[str, tuple[float, float]]]]:
-        """Group name -> (entries, metric -> (mean, sd) of the entries' values; sd 0 for one entry)."""
+    def groups(self) -> dict[str, tuple[int, dict[str, tuple[float, float] | None]]]:
+        """Group name -> (entries, metric -> (mean, sd) of the entries' values; sd 0 for one
+        entry; ``None`` if the metric is n/a for every entry)."""
         members: dict[str, list[dict[str, Any]]] = {}
         for doc in self.docs:
             if doc["group"]:
@@ -361,8 +387,10 @@ class Table:
         for name, docs in sorted(members.items()):
             stats = {}
             for metric in self.spec.metrics:
-                values = np.array([d["metrics"][metric.name]["value"] for d in docs])
-                stats[metric.name] = (float(values.mean()), float(values.std(ddof=1)) if len(docs) > 1 else 0.0)
+                values = np.array([d["metrics"][metric.name]["value"] for d in docs
+                                   if d["metrics"][metric.name]["value"] is not None])
+                stats[metric.name] = None if len(values) == 0 else (
+                    float(values.mean()), float(values.std(ddof=1)) if len(values) > 1 else 0.0)
             out[name] = (len(docs), stats)
         return out
 
@@ -389,7 +417,8 @@ def load_tables(root: str | pathlib.Path = "leaderboards") -> list[Table]:
             validate_results(doc, spec, str(path))
             docs.append(doc)
         sign = -1.0 if next(m for m in spec.metrics if m.name == spec.primary).direction == "higher" else 1.0
-        docs.sort(key=lambda d: (sign * d["metrics"][spec.primary]["value"], d["entry"]))
+        docs.sort(key=lambda d: (np.inf if d["metrics"][spec.primary]["value"] is None
+                                 else sign * d["metrics"][spec.primary]["value"], d["entry"]))
         tables.append(Table(spec, tuple(docs)))
     return tables
 
@@ -411,14 +440,14 @@ def render_markdown(tables: list[Table]) -> str:
         lines.append("| rank | entry | policy | " + " | ".join(f"{n} {arrows[n]}" for n in names) + " | episodes | commit |")
         lines.append("|" + "---|" * (len(names) + 5))
         for rank, doc in enumerate(table.docs, 1):
-            cells = " | ".join(fmt_metric(doc["metrics"][n]) for n in names)
+            cells = " | ".join(fmt_metric(doc["metrics"][n], doc["episodes"]) for n in names)
             lines.append(f"| {rank} | {doc['entry']} | `{doc['policy']}` | {cells} | {doc['episodes']} | {doc['commit'][:8]} |")
         groups = table.groups()
         if groups:
             lines += ["", "Groups (entries of one method over training seeds): mean +- sd of the entries' values.", "",
                       "| group | entries | " + " | ".join(names) + " |", "|" + "---|" * (len(names) + 2)]
             for name, (count, stats) in groups.items():
-                cells = [f"{stats[n][0]:.3f} +- {stats[n][1]:.3f}" for n in names]
+                cells = ["n/a" if stats[n] is None else f"{stats[n][0]:.3f} +- {stats[n][1]:.3f}" for n in names]
                 lines.append(f"| {name} | {count} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)

@@ -60,8 +60,11 @@ def _cell(text: str, value: Any, number: bool = False, title: str | None = None)
 
 
 def _metric_cell(entry: dict[str, Any]) -> str:
+    if entry["value"] is None:  # no episode counts for this metric
+        return _cell("n/a", "", number=True, title="no episode counts for this metric")
     value, (low, high) = entry["value"], entry["ci95"]
-    return _cell(f'{value:.3f}<span class="ci">[{low:.3f}, {high:.3f}]</span>', repr(float(value)), number=True,
+    n = f'<span class="ci">n={entry["n"]}</span>' if "n" in entry else ""
+    return _cell(f'{value:.3f}<span class="ci">[{low:.3f}, {high:.3f}]</span>{n}', repr(float(value)), number=True,
                  title=fmt_metric(entry))
 
 
@@ -107,7 +110,8 @@ def groups_table(table: Table) -> list[str]:
     lines += ["</tr></thead>", "<tbody>"]
     for name, (count, stats) in groups.items():
         cells = [_cell(_e(name), name), _cell(str(count), count, number=True)]
-        cells += [_cell(f"{stats[n][0]:.3f} &plusmn; {stats[n][1]:.3f}", repr(stats[n][0]), number=True) for n in names]
+        cells += [_cell("n/a", "", number=True) if stats[n] is None else
+                  _cell(f"{stats[n][0]:.3f} &plusmn; {stats[n][1]:.3f}", repr(stats[n][0]), number=True) for n in names]
         lines.append("<tr>" + "".join(cells) + "</tr>")
     lines += ["</tbody>", "</table>"]
     return lines
@@ -124,10 +128,11 @@ def metrics_svg(table: Table) -> str:
         axes = figure.subplots(1, len(spec.metrics), sharey=True, squeeze=False)[0]
         ys = list(range(len(docs)))
         for ax, metric in zip(axes, spec.metrics):
-            values = [d["metrics"][metric.name]["value"] for d in docs]
-            lows = [v - d["metrics"][metric.name]["ci95"][0] for v, d in zip(values, docs)]
-            highs = [d["metrics"][metric.name]["ci95"][1] - v for v, d in zip(values, docs)]
-            ax.errorbar(values, ys, xerr=[lows, highs], fmt="o", markersize=4, capsize=2, color="#2f5f98")
+            shown = [(y, d["metrics"][metric.name]) for y, d in zip(ys, docs) if d["metrics"][metric.name]["value"] is not None]
+            values = [m["value"] for _, m in shown]
+            lows = [m["value"] - m["ci95"][0] for _, m in shown]
+            highs = [m["ci95"][1] - m["value"] for _, m in shown]
+            ax.errorbar(values, [y for y, _ in shown], xerr=[lows, highs], fmt="o", markersize=4, capsize=2, color="#2f5f98")
             arrow = "higher is better" if metric.direction == "higher" else "lower is better"
             ax.set_title(f"{metric.name}\n({arrow})")
             ax.grid(axis="x", alpha=0.3)
