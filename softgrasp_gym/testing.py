@@ -57,6 +57,9 @@ ALLOWED_WARNINGS: tuple[tuple[str, str], ...] = (
     ("It seems that your observation imu is an image", "imu is a time series, not an image"),
     ("It seems that your observation space imu is an image", "imu is a time series, not an image"),
     ("The minimal resolution for an image is 36x36", "imu is a time series, not an image"),
+    # Gymnasium's notice when a registered id has a newer version: old versions stay
+    # registered, frozen, beside the new ones (GraspLift-v0 beside GraspLift-v1).
+    ("You should consider upgrading to version", "old env versions stay registered and frozen"),
     # GraspPose-v0's ``voxels`` is the paper's (1, 32, 32, 32) occupancy grid, channel first
     # for a 3-D CNN; SB3's MultiInputPolicy flattens it, a custom extractor takes it as is.
     (

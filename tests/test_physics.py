@@ -392,13 +392,13 @@ SETTLE_STEPS = 70  # the grasp settles from the lift's deceleration for 1 s befo
 
 
 @functools.lru_cache(maxsize=None)
-def scripted_run(obj: str, grasp: str, mass: float, seed: int, effort: float | None = None) -> dict:
-    """One scripted episode through gym.make (termination as the task decides), then, if the
-    hand reached its holding phase with the object lifted, the unwrapped env keeps stepping
-    (ignoring termination) until 1 + 5 s after the holding phase began, to measure the creep
-    over the 5 s that follow a 1 s settling."""
+def scripted_run(obj: str, grasp: str, mass: float, seed: int, effort: float | None = None, version: str = "v0") -> dict:
+    """One scripted episode of GraspLift-``version`` through gym.make (termination as the task
+    decides), then, if the hand reached its holding phase with the object lifted, the
+    unwrapped env keeps stepping (ignoring termination) until 1 + 5 s after the holding phase
+    began, to measure the creep over the 5 s that follow a 1 s settling."""
     env = gym.make(
-        "softgrasp/GraspLift-v0", objects=obj, grasp=grasp, imu_noise=False, mass_range=(mass, mass),
+        f"softgrasp/GraspLift-{version}", objects=obj, grasp=grasp, imu_noise=False, mass_range=(mass, mass),
         max_episode_steps=1500,
     )
     obs, info = env.reset(seed=seed)
@@ -468,12 +468,13 @@ def test_weak_closure_drops_700g_smooth_cylinder():
         assert r["lift"] < LIFT_TARGET  # not held at the target when the episode ends
 
 
+@pytest.mark.parametrize("version", ["v0", "v1"])
 @pytest.mark.parametrize("grasp", ["lateral", "top"])
-def test_stable_grasp_creeps_less_than_1mm_in_5s(grasp):
-    runs = {seed: scripted_run("cylinder_rough", grasp, 0.2, seed) for seed in SEEDS}
+def test_stable_grasp_creeps_less_than_1mm_in_5s(grasp, version):
+    runs = {seed: scripted_run("cylinder_rough", grasp, 0.2, seed, version=version) for seed in SEEDS}
     held = {seed: r["creep_mm"] for seed, r in runs.items() if r["success"]}
     figures = ", ".join(f"seed {k}: {v:.2f}" for k, v in held.items())
-    print(f"\n[{grasp}, cylinder_rough 200 g] creep over 5 s of holding (mm): {figures}")
-    assert held, "no successful grasp to measure"
+    print(f"\n[GraspLift-{version}, {grasp}, cylinder_rough 200 g] creep over 5 s of holding (mm): {figures}")
+    assert len(held) >= 7, f"only {len(held)} of 10 grasps held"
     assert all(v is not None for v in held.values())
     assert max(held.values()) < 1.0

@@ -8,6 +8,8 @@ import gymnasium as gym
 TASKS: tuple[tuple[str, str, int], ...] = (
     ("softgrasp/GraspLift-v0", "softgrasp_gym.envs.grasp_lift:GraspLiftEnv", 700),
     ("softgrasp/SlipHold-v0", "softgrasp_gym.envs.slip_hold:SlipHoldEnv", 400),
+    ("softgrasp/GraspLift-v1", "softgrasp_gym.envs.grasp_lift:GraspLiftEnv", 700),
+    ("softgrasp/SlipHold-v1", "softgrasp_gym.envs.slip_hold:SlipHoldEnv", 400),
     ("softgrasp/DualArmRecovery-v0", "softgrasp_gym.envs.dual_arm_recovery:DualArmRecoveryEnv", 800),
     ("softgrasp/GraspPose-v0", "softgrasp_gym.envs.grasp_pose:GraspPoseEnv", 840),
     ("softgrasp/PrimitiveSelect-v0", "softgrasp_gym.envs.primitive_select:PrimitiveSelectEnv", 1400),
@@ -15,12 +17,21 @@ TASKS: tuple[tuple[str, str, int], ...] = (
     ("softgrasp/ReactiveAdaptContinuous-v0", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptContinuousEnv", 1100),
 )
 
+#: Registration keyword arguments: the physics version each id is pinned to
+#: (:mod:`softgrasp_gym.physics.versions`); ids not listed run the options' default, ``"v0"``.
+KWARGS: dict[str, dict] = {
+    "softgrasp/GraspLift-v0": {"physics": "v0"},
+    "softgrasp/SlipHold-v0": {"physics": "v0"},
+    "softgrasp/GraspLift-v1": {"physics": "v1"},
+    "softgrasp/SlipHold-v1": {"physics": "v1"},
+}
+
 
 def register() -> None:
     """Register every task with Gymnasium (idempotent)."""
     for env_id, entry_point, steps in TASKS:
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=entry_point, max_episode_steps=steps)
+            gym.register(id=env_id, entry_point=entry_point, max_episode_steps=steps, kwargs=KWARGS.get(env_id, {}))
 
 
 def task_ids() -> tuple[str, ...]:

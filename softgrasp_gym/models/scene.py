@@ -30,6 +30,11 @@ IMU_RATE_HZ = 70.0
 PALM_TOUCH_DEPTH = 0.005  # m either side of the palm's inner face that the palm touch sensor covers
 SINGLE_HAND = "hand"  # entity name of the hand in single-hand scenes
 SINGLE_OBJECT = "object"  # entity name of the object in single-object scenes
+INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,8 +49,11 @@ class SceneSpec:
     contact_timeconst: float = 0.02  # s, contact stiffness (MuJoCo solref); 0.01 ejects falling objects
     solver_iterations: int = 50
     noslip_iterations: int = 20  # removes the residual creep of soft friction from held objects
+    integrator: str = "implicitfast"  # MuJoCo's: "euler", "implicit" or "implicitfast"
 
     def __post_init__(self) -> None:
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"unknown integrator {self.integrator!r}; expected one of {sorted(INTEGRATORS)}")
         if self.n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {self.n_substeps}")
         if self.wrist_timeconst < 2.0 / (IMU_RATE_HZ * self.n_substeps):
@@ -164,7 +172,7 @@ def compose_scene(
     spec.modelname = "_".join([*(m.hand.name for m in manipulators), *objects.values()])
     _configure(spec, scene)
     spec.option.timestep = scene.timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.integrator = INTEGRATORS[scene.integrator]
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = scene.impratio
     spec.option.iterations = scene.solver_iterations

@@ -419,6 +419,14 @@ class GraspSimulation:
     def object_mass(self, obj: str | None = None) -> float:
         return float(self.model.body_mass[self._object(obj).body])
 
+    def object_friction(self, obj: str | None = None) -> float:
+        """Sliding friction coefficient of the object's surface, as the model has it now."""
+        return float(self.model.geom_friction[self._object(obj).geoms[0], 0])
+
+    def set_object_friction(self, mu: float, obj: str | None = None) -> None:
+        """Set the sliding friction of the object's geoms (they set it for all their contacts)."""
+        self.model.geom_friction[self._object(obj).geoms, 0] = mu
+
     def apply_object_force(self, force: np.ndarray, obj: str | None = None) -> None:
         """Add a world-frame force (N) at the object's centre of mass for this period."""
         self.data.xfrc_applied[self._object(obj).body, :3] += force
@@ -461,6 +469,27 @@ class GraspSimulation:
             mujoco.mj_contactForce(self.model, d, int(i), wrench)
             total += wrench[0]
         return float(total)
+
+    def contact_slip(self, hand: str | None = None, obj: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Normal force (N) and sliding speed (m/s) of each contact between a hand and an object.
+
+        From the last physics substep's constraint rows (the scene's cones are elliptic: a
+        contact's first row is its normal force, the next two its tangential velocities).
+        """
+        h, o = self._hand(hand), self._object(obj)
+        d = self.data
+        ncon = d.ncon
+        if ncon == 0:
+            return np.zeros(0), np.zeros(0)
+        geoms = d.contact.geom[:ncon]
+        is_obj = o.is_geom[geoms]
+        part = h.handles.geom_to_part[geoms]
+        other_part = np.where(is_obj[:, 0], part[:, 1], part[:, 0])
+        adr = d.contact.efc_address[:ncon]
+        ids = np.flatnonzero(is_obj.any(axis=1) & (other_part >= 0) & (adr >= 0) & (d.contact.dim[:ncon] >= 3))
+        rows = adr[ids]
+        speed = np.hypot(d.efc_vel[rows + 1], d.efc_vel[rows + 2])
+        return np.maximum(d.efc_force[rows], 0.0), speed
 
     def contacts(self, hand: str | None = None, obj: str | None = None) -> tuple[np.ndarray, bool]:
         """Which parts of a hand (fingers..., palm) touch an object, and does it touch the table.

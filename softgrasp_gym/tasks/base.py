@@ -26,7 +26,6 @@ import numpy as np
 from gymnasium import spaces
 
 from softgrasp_gym.controllers.wrist import WORKSPACE_HIGH, WORKSPACE_LOW, move_wrist
-from softgrasp_gym.models.hands import make_hand
 from softgrasp_gym.models.objects import OBJECTS
 from softgrasp_gym.models.scene import SINGLE_HAND, Manipulator
 from softgrasp_gym.physics.labels import GraspLabeler
@@ -46,7 +45,7 @@ class Task:
     def __init__(self, options: TaskOptions) -> None:
         self.options = options
         self.sim = GraspSimulation(
-            manipulators=[Manipulator(SINGLE_HAND, make_hand(options.hand), options.mount)],
+            manipulators=[Manipulator(SINGLE_HAND, options.hand_builder(), options.mount)],
             imu_layout=options.imu_layout,
             scene=options.scene,
             noise=options.noise_spec,
@@ -100,6 +99,7 @@ class Task:
         placement = ObjectPlacement(object_name, mass, friction, yaw=wrist.pop("object_yaw"))
         self.sim.reset(rng, [placement], {SINGLE_HAND: (wrist["wrist_pos"], wrist["wrist_quat"])})
         scenario.setup(self.sim)
+        self.sim.perturbations.extend(options.physics.perturbations())
         if options.slip_vibration is not False:
             spec = None if options.slip_vibration is True else options.slip_vibration
             vibration = SlipVibration(spec, randomize=True)

@@ -69,6 +69,10 @@ class GraspLift(Task):
         v0: first release (MuJoCo 4.0, 70 Hz control, 7 substeps, 20 ms contacts; unreleased
             changes before 0.1.0 stay in v0). The ``mount`` option (arms) came later without
             changing ``mount="floating"`` trajectories (bit-identical).
+        v1: physics v1 (``physics="v1"``, :mod:`softgrasp_gym.physics.versions`): the
+            SoftHand's drive resists being backdriven, the pads' friction rises with the
+            sliding speed, 4 substeps without a noslip pass, the implicit integrator.
+            Failures develop over time instead of letting go at once; same spaces and rewards.
     """
 
     reward_terms = ("reach", "contact", "lift", "hold", "success", "drop", "control")

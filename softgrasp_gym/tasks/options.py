@@ -13,6 +13,7 @@ from softgrasp_gym.models.scene import SceneSpec
 from softgrasp_gym.physics.labels import LabelSpec
 from softgrasp_gym.physics.scenarios import ScenarioSpec, check_scenarios
 from softgrasp_gym.physics.slip import SlipVibrationSpec
+from softgrasp_gym.physics.versions import PhysicsSpec, resolve_physics
 from softgrasp_gym.sensors.imu import check_layout
 from softgrasp_gym.sensors.noise import IMUNoiseSpec
 
@@ -73,7 +74,11 @@ class TaskOptions:
         slip_vibration: ``True`` for the default texture / stick-slip excitation of sliding
             contacts (randomised per episode), ``False`` for none, or a
             :class:`SlipVibrationSpec`.
-        scene: simulation settings (substeps, impedance, solver).
+        scene: simulation settings (substeps, impedance, solver); ``None`` takes the
+            physics version's.
+        physics: the physics version, ``"v0"`` or ``"v1"`` (registered envs pin theirs), or a
+            :class:`PhysicsSpec`: scene settings, the parameters of hands given by name, the
+            friction model (:mod:`softgrasp_gym.physics.versions`).
     """
 
     hand: object = "softhand"
@@ -90,9 +95,11 @@ class TaskOptions:
     scenario_spec: ScenarioSpec = dataclasses.field(default_factory=ScenarioSpec)
     labels: LabelSpec = dataclasses.field(default_factory=LabelSpec)
     slip_vibration: bool | SlipVibrationSpec = True
-    scene: SceneSpec = dataclasses.field(default_factory=SceneSpec)
+    scene: SceneSpec | None = None
+    physics: str | PhysicsSpec = "v0"
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "physics", resolve_physics(self.physics))
         make_hand(self.hand)  # a clear error for an unknown name or a foreign spec
         object.__setattr__(self, "mount", resolve_mount(self.mount))
         check_layout(self.imu_layout)
@@ -121,8 +128,10 @@ class TaskOptions:
             )
         if not isinstance(self.labels, LabelSpec):
             raise ValueError(f"labels must be a LabelSpec, got {self.labels!r}")
+        if self.scene is None:
+            object.__setattr__(self, "scene", self.physics.scene)
         if not isinstance(self.scene, SceneSpec):
-            raise ValueError(f"scene must be a SceneSpec, got {self.scene!r}")
+            raise ValueError(f"scene must be a SceneSpec or None, got {self.scene!r}")
 
     @classmethod
     def from_kwargs(cls, kwargs: Mapping) -> TaskOptions:
@@ -136,6 +145,10 @@ class TaskOptions:
     @property
     def hand_name(self) -> str:
         return make_hand(self.hand).name
+
+    def hand_builder(self):
+        """The hand to build: a spec as given, a name with the physics version's parameters."""
+        return make_hand(self.physics.hand(self.hand))
 
     @property
     def noise_spec(self) -> IMUNoiseSpec | None:

@@ -144,6 +144,10 @@ class SlipHold(Task):
     Version history:
         v0: first release (MuJoCo 4.0, 70 Hz control, 7 substeps). The ``mount`` option
             (arms) came later without changing ``mount="floating"`` trajectories.
+        v1: physics v1 (``physics="v1"``, :mod:`softgrasp_gym.physics.versions`): the
+            SoftHand's drive resists being backdriven, the pads' friction rises with the
+            sliding speed, 4 substeps without a noslip pass, the implicit integrator.
+            Failures develop over time instead of letting go at once; same spaces and rewards.
     """
 
     reward_terms = ("hold", "effort", "drop", "crush")

@@ -70,6 +70,9 @@ class SoftHandSpec:
     servo_stiffness: float = 2.0e4  # N per m of tendon length error
     servo_damping: float = 60.0  # N s/m
     motor_time_constant: float = 0.15  # s, lag of the motor behind the closure command
+    # N s/m resisting the tendon being pulled open, never its closing: the drive's backdrive
+    # friction (a self-braking gear train), which the motor's force limit does not remove
+    backdrive_damping: float = 0.0
     joint_damping: float = 0.05
     joint_armature: float = 1.0e-3
     pad_friction: tuple[float, float, float] = (1.2, 0.01, 0.0005)
@@ -239,6 +242,16 @@ class SoftHand:
         actuator.ctrlrange = [0.0, 1.0]
         actuator.forcelimited = True
         actuator.forcerange = [0.0, s.max_tendon_force]
+        if s.backdrive_damping > 0:
+            # a one-way damper: force = -c dL/dt, clamped to >= 0, so it only acts while the
+            # object pulls the tendon open (dL/dt < 0); closing runs at the motor's own speed
+            brake = model_spec.add_actuator(name="synergy_backdrive", trntype=mujoco.mjtTrn.mjTRN_TENDON, target="synergy")
+            brake.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+            brake.gainprm[0] = 0.0
+            brake.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+            brake.biasprm[2] = -s.backdrive_damping
+            brake.forcelimited = True
+            brake.forcerange = [0.0, s.max_tendon_force * 10.0]
 
         # An empty fist may fold into itself: fingertips into the palm, a finger's distal
         # phalanx onto its proximal one, the thumb over the index. Excluding those self-contacts lets the free hand reach full closure, so

@@ -35,6 +35,7 @@ class ScenarioSpec:
     pull_delay: tuple[float, float] = (0.5, 2.0)  # after the object leaves the table
     pull_force: tuple[float, float] = (20.0, 80.0)  # grips hold 30-130 N of friction
     pull_ramp: float = 0.5
+    pull_stiffness: float = 400.0  # N/m, the second arm's grip on the object (a damped spring)
     pull_angles: tuple[float, ...] | None = None  # world yaws to draw the pull from; None: any
     weak_effort: tuple[float, float] = (0.10, 0.35)  # fraction of the nominal motor force
     weak_delay: tuple[float, float] = (0.5, 2.0)  # after lift-off, before the force sags
@@ -50,6 +51,8 @@ class ScenarioSpec:
         _check_interval("weak_effort", self.weak_effort, 1e-3, 1.0)
         if not self.pull_ramp > 0:
             raise ValueError(f"pull_ramp={self.pull_ramp} must be positive")
+        if not (math.isfinite(self.pull_stiffness) and self.pull_stiffness > 0):
+            raise ValueError(f"pull_stiffness={self.pull_stiffness} must be positive and finite")
         if self.pull_angles is not None and (
             len(self.pull_angles) == 0 or not all(math.isfinite(a) for a in self.pull_angles)
         ):

@@ -2,8 +2,11 @@
 
 0.5-2 s after lift-off (``pull_delay``) an anchor starts at the object's centre of mass and
 moves along a horizontal direction (``pull_angles``, or any yaw) at 0.1 m/s, never more than
-``force / stiffness`` ahead of it; a critically damped spring ties the object to it, its
-force capped at 20-80 N (``pull_force``) and ramped in over ``pull_ramp``. Pulling
+``force / stiffness`` ahead of it; a critically damped spring (``pull_stiffness``, 400 N/m:
+the second arm's grip) ties the object to it, its force capped at 20-80 N (``pull_force``)
+and ramped in over ``pull_ramp``. The spring stores ``force^2 / (2 stiffness)`` when the
+object breaks free (8 J at 80 N and 400 N/m, enough to fling it at 5 m/s); a stiffer grip,
+as an arm's Cartesian impedance (2 kN/m), stores a fifth of it. Pulling
 perpendicular to gravity, it gives lateral or central slips depending on the grasp (the
 wrist yields to pulls above about 70 N). The arm lets go once the object has left the hand.
 """
@@ -24,6 +27,7 @@ class Pull(Scenario):
     pull_angle: float  # rad, world yaw of the pull direction
     pull_delay: float  # s after lift-off
     pull_ramp: float  # s
+    pull_stiffness: float = 400.0  # N/m
 
     @classmethod
     def draw(cls, spec: ScenarioSpec, rng: np.random.Generator) -> Pull:
@@ -36,20 +40,23 @@ class Pull(Scenario):
             pull_angle=angle,
             pull_delay=float(rng.uniform(*spec.pull_delay)),
             pull_ramp=spec.pull_ramp,
+            pull_stiffness=spec.pull_stiffness,
         )
 
     def setup(self, sim) -> None:
-        sim.perturbations.append(ObjectPull(self.pull_force, self.pull_angle, self.pull_delay, self.pull_ramp))
+        sim.perturbations.append(
+            ObjectPull(self.pull_force, self.pull_angle, self.pull_delay, self.pull_ramp, self.pull_stiffness)
+        )
 
 
 class ObjectPull:
     """The second arm's pull, a perturbation (see the module doc)."""
 
-    stiffness = 400.0  # N/m
     speed = 0.1  # m/s
 
-    def __init__(self, force: float, angle: float, delay: float, ramp: float) -> None:
+    def __init__(self, force: float, angle: float, delay: float, ramp: float, stiffness: float) -> None:
         self.force = force
+        self.stiffness = stiffness
         self.direction = np.array([np.cos(angle), np.sin(angle), 0.0])
         self.delay = delay
         self.ramp = ramp

@@ -1,0 +1,82 @@
+"""Physics versions: the scene settings, hand parameters and contact models an env runs on.
+
+A task's ``physics`` option names one (``"v0"``, ``"v1"``) or is a :class:`PhysicsSpec`. The
+registered envs pin theirs (``GraspLift-v0`` runs ``"v0"``, ``GraspLift-v1`` runs ``"v1"``),
+so a physics change is a new version, never an edit of an old one. Explicit options win: a
+``scene=SceneSpec(...)`` or a hand given as a spec instance (``hand=SoftHandSpec(...)``) is
+used as given; a hand given by name takes the version's parameters for it.
+
+| version | what it is |
+|---|---|
+| ``v0`` | the first release: 7 substeps (2.04 ms), ``impratio`` 200, 20 noslip iterations, Coulomb friction, a fully backdrivable synergy motor |
+| ``v1`` | failures that develop: the SoftHand's drive resists being backdriven (:attr:`SoftHandSpec.backdrive_damping`), the pads' friction rises with sliding speed (:mod:`softgrasp_gym.physics.friction`), and cheaper contacts (see :data:`V1_SCENE`) |
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from softgrasp_gym.models.hands.softhand import SoftHandSpec
+from softgrasp_gym.models.scene import SceneSpec
+from softgrasp_gym.physics.friction import FrictionSpec, VelocityStrengtheningFriction
+
+
+@dataclasses.dataclass(frozen=True)
+class PhysicsSpec:
+    """One physics version.
+
+    Attributes:
+        name: the version's name (recorded in datasets and run files).
+        scene: simulation settings used when a task is given no ``scene``.
+        hands: ``(hand name, spec)`` pairs: the parameters a hand named in the options gets
+            (a hand not listed keeps its defaults).
+        friction: the velocity-strengthening friction, or ``None`` for Coulomb's.
+    """
+
+    name: str
+    scene: SceneSpec = SceneSpec()
+    hands: tuple[tuple[str, object], ...] = ()
+    friction: FrictionSpec | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"PhysicsSpec.name must be a non-empty string, got {self.name!r}")
+        if not isinstance(self.scene, SceneSpec):
+            raise ValueError(f"PhysicsSpec.scene must be a SceneSpec, got {self.scene!r}")
+        if self.friction is not None and not isinstance(self.friction, FrictionSpec):
+            raise ValueError(f"PhysicsSpec.friction must be a FrictionSpec or None, got {self.friction!r}")
+
+    def hand(self, value):
+        """The hand option to build: a name's spec in this version, anything else as given."""
+        return dict(self.hands).get(value, value) if isinstance(value, str) else value
+
+    def perturbations(self) -> list:
+        """Fresh per-episode contact models of this version (perturbations of the simulation)."""
+        return [] if self.friction is None else [VelocityStrengtheningFriction(self.friction)]
+
+
+#: v1's simulation settings (measured in the README's "Physics v1"): 4 substeps (3.57 ms)
+#: and no noslip pass (the pass needs the full constraint matrix: most of a v0 step), with
+#: a stiffer friction impedance instead (``impratio`` 1000), and the full implicit integrator:
+#: ``implicitfast`` skips the velocity derivative of the gyroscopic forces, and a tumbling
+#: object caught by the fingers gained tens of m/s in one substep (the "ejections").
+V1_SCENE = SceneSpec(n_substeps=4, impratio=1000.0, noslip_iterations=0, integrator="implicit")
+
+PHYSICS: dict[str, PhysicsSpec] = {
+    "v0": PhysicsSpec("v0"),
+    "v1": PhysicsSpec(
+        "v1",
+        scene=V1_SCENE,
+        hands=(("softhand", SoftHandSpec(backdrive_damping=1000.0)),),
+        friction=FrictionSpec(),
+    ),
+}
+
+
+def resolve_physics(value) -> PhysicsSpec:
+    """A :class:`PhysicsSpec` from a version name or a spec; ValueError naming anything else."""
+    if isinstance(value, PhysicsSpec):
+        return value
+    if isinstance(value, str) and value in PHYSICS:
+        return PHYSICS[value]
+    raise ValueError(f"physics must be one of {sorted(PHYSICS)} or a PhysicsSpec, got {value!r}")
