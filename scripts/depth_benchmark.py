@@ -5,8 +5,11 @@ GraspPose-v0 scenes: every grasp-pose object at its first training placement, th
 
 Per resolution: median milliseconds per view of each backend, the share of pixels where both
 see something or both see nothing, the depth difference where both see (median, 99th
-percentile, max, in mm), and the voxel grids' agreement (share of occupied voxels the two
-grids share, intersection over union).
+percentile, max, in mm; the large ones are silhouette pixels, where rasterisation and rays
+round the other way), and the voxel grids' agreement (intersection over union of the occupied
+voxels: the lower-centre alignment follows the cloud's extreme points, so a point more or less at
+a silhouette moves the whole voxel lattice by a fraction of a voxel). The load average is
+recorded: the times are CPU times on a shared machine.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ def main() -> None:
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("docs/grasp_pose/depth_benchmark.json"))
     args = parser.parse_args()
     objects = OBJECT_GROUPS["grasp_pose_train"] + OBJECT_GROUPS["grasp_pose_test"]
-    report = {"objects": len(objects), "repeats": args.repeats, "resolutions": {}}
+    report = {"objects": len(objects), "repeats": args.repeats, "load_average_start": os.getloadavg(), "resolutions": {}}
     for width, height in ((160, 120), (320, 240)):
         camera = DepthCameraSpec(pos=CAMERA.pos, target=CAMERA.target, fovy=CAMERA.fovy, width=width, height=height)
         views = {b: DepthView(camera, b) for b in ("raycast", "gl")}
@@ -70,11 +73,13 @@ def main() -> None:
         report["resolutions"][f"{width}x{height}"] = {
             "ms_per_view": {b: round(1000.0 * float(np.median(t)), 2) for b, t in times.items()},
             "same_hit_or_miss": round(float(np.mean(same_hit)), 5),
-            "depth_difference_mm": {"median": round(float(np.median(diff)), 4),
-                                    "p99": round(float(np.percentile(diff, 99)), 3), "max": round(float(diff.max()), 2)},
+            "depth_difference_mm": {"median": float(np.median(diff)), "p99": float(np.percentile(diff, 99)),
+                                    "p99.9": float(np.percentile(diff, 99.9)), "max": float(diff.max()),
+                                    "share_over_1mm": float((diff > 1.0).mean())},
             "voxel_iou": {"mean": round(float(np.mean(iou)), 4), "min": round(float(np.min(iou)), 4)},
         }  # fmt: skip
         print(width, height, report["resolutions"][f"{width}x{height}"], flush=True)
+    report["load_average_end"] = os.getloadavg()
     atomic_write_text(args.out, json.dumps(report, indent=2) + "\n")
 
 

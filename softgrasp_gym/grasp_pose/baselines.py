@@ -1,5 +1,5 @@
 """The paper's baselines: RAND, the principal-axis heuristic (PCA) and an SVM on the flattened
-grid (scikit-learn). Each gives scores ``(n, 10)`` for grids ``(n, 32, 32, 32)``: 6 directions
+grid (scikit-learn's ``SVC``). Each gives scores ``(n, 10)`` for grids ``(n, 32, 32, 32)``: 6 directions
 then 4 wrist angles, the highest score being the choice (the FCN is a network:
 :class:`~softgrasp_gym.predictor.voxnet.GraspPoseFCN`).
 
@@ -49,31 +49,48 @@ def pca_scores(grids: np.ndarray) -> np.ndarray:
     return scores
 
 
-class GridSVM:
-    """One linear SVM (``sklearn.svm.LinearSVC``) per output on the flattened grid, each fitted on
-    the samples that label that output; scores are their decision values."""
+def rbf_kernel(a: np.ndarray, b: np.ndarray | None = None, gamma: float = 1.0) -> np.ndarray:
+    """``exp(-gamma |a_i - b_j|^2)`` through one float32 matrix product (exact for the grids'
+    small integers), in float64."""
+    b = a if b is None else b
+    sq = (a * a).sum(axis=1)[:, None] + (b * b).sum(axis=1)[None, :] - 2.0 * (a @ b.T)
+    return np.exp(-gamma * np.maximum(sq.astype(np.float64), 0.0))
 
-    def __init__(self, C: float = 1.0, max_iter: int = 5000, seed: int = 0) -> None:
-        self.C, self.max_iter, self.seed = C, max_iter, seed
+
+class GridSVM:
+    """One SVM per output on the flattened grid: ``sklearn.svm.SVC`` with its default RBF kernel
+    ``exp(-gamma |x - x'|^2)``, ``C = 1`` and ``gamma = "scale"`` (1 / (n_features * var(x))),
+    each fitted on the samples that label that output; scores are their decision values. The
+    kernel matrices are computed once by a matrix product (:func:`rbf_kernel`) and passed as
+    ``kernel="precomputed"``: the same SVMs, but libsvm's own kernel evaluations took 12 min for
+    420 grids of 32 768 voxels on this machine (and a linear SVM did not converge in 5000
+    liblinear iterations)."""
+
+    def __init__(self, C: float = 1.0) -> None:
+        self.C = C
         self.models: list = []
+        self.train_x: np.ndarray | None = None
+        self.gamma = 0.0
 
     def fit(self, samples: Samples) -> GridSVM:
-        from sklearn.svm import LinearSVC
+        from sklearn.svm import SVC
 
-        self.models = []
         x = samples.grids.reshape(len(samples), -1).astype(np.float32)
+        self.train_x, self.gamma = x, 1.0 / (x.shape[1] * float(x.var()))
+        gram = rbf_kernel(x, gamma=self.gamma)
+        self.models = []
         for k in range(N_OUT):
-            rows = samples.mask[:, k]
+            rows = np.flatnonzero(samples.mask[:, k])
             y = samples.targets[rows, k] > 0.5
             if y.all() or not y.any():  # one class only: a constant decision
-                self.models.append(float(y.all()) * 2.0 - 1.0)
+                self.models.append((rows, float(y.all()) * 2.0 - 1.0))
                 continue
-            model = LinearSVC(C=self.C, max_iter=self.max_iter, random_state=self.seed)
-            self.models.append(model.fit(x[rows], y))
+            self.models.append((rows, SVC(C=self.C, kernel="precomputed").fit(gram[np.ix_(rows, rows)], y)))
         return self
 
     def scores(self, grids: np.ndarray) -> np.ndarray:
-        if not self.models:
+        if self.train_x is None:
             raise ValueError("fit the SVM first")
-        x = grids.reshape(len(grids), -1).astype(np.float32)
-        return np.stack([np.full(len(x), m) if isinstance(m, float) else m.decision_function(x) for m in self.models], 1)
+        kernel = rbf_kernel(grids.reshape(len(grids), -1).astype(np.float32), self.train_x, gamma=self.gamma)
+        return np.stack([np.full(len(grids), m) if isinstance(m, float) else m.decision_function(kernel[:, rows])
+                         for rows, m in self.models], axis=1)  # fmt: skip

@@ -75,7 +75,7 @@ def evaluate(args) -> str:
                          f"{fcn_config['arch']!r}")  # fmt: skip
     test = dataset.samples(test_labels)
     t0 = time.perf_counter()
-    svm = GridSVM(seed=args.seed).fit(dataset.samples(train_labels, mirror=True))
+    svm = GridSVM().fit(dataset.samples(train_labels, mirror=True))
     svm_seconds = time.perf_counter() - t0
     rand_seed = np.random.SeedSequence([args.seed, 1])
     scorers = {
@@ -93,7 +93,8 @@ def evaluate(args) -> str:
         "test_grids": len(test),
         "cnn": {"path": str(args.cnn), "weights_sha256": _file_sha256(pathlib.Path(args.cnn) / "model.safetensors")},
         "fcn": {"path": str(args.fcn), "weights_sha256": _file_sha256(pathlib.Path(args.fcn) / "model.safetensors")},
-        "svm": {"train_samples": "mirror, no shifts", "C": svm.C, "seconds": round(svm_seconds, 1)},
+        "svm": {"model": "sklearn SVC (RBF, C 1, gamma scale)", "train_samples": "mirrored, not shifted",
+                "seconds": round(svm_seconds, 1)},
         "seed": args.seed,
         "accuracy": results,
         "paper": {k: {"direction": v[0], "wrist": v[1]} for k, v in PAPER.items()},
