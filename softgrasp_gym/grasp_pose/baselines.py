@@ -82,8 +82,8 @@ class GridSVM:
         for k in range(N_OUT):
             rows = np.flatnonzero(samples.mask[:, k])
             y = samples.targets[rows, k] > 0.5
-            if y.all() or not y.any():  # one class only: a constant decision
-                self.models.append((rows, float(y.all()) * 2.0 - 1.0))
+            if len(set(y.tolist())) < 2:  # one class (+-1) or no sample (0): a constant decision
+                self.models.append((rows, 0.0 if len(y) == 0 else float(y[0]) * 2.0 - 1.0))
                 continue
             self.models.append((rows, SVC(C=self.C, kernel="precomputed").fit(gram[np.ix_(rows, rows)], y)))
         return self
