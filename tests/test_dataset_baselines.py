@@ -15,14 +15,15 @@ from softgrasp_gym.datasets.storage import load_dataset  # noqa: E402
 
 DATA = pathlib.Path(__file__).parent / "data"
 
-#: held-out accuracies and majority rates over the 5 trial splits, from the numpy solver (commit 6566356)
+#: held-out accuracies and majority rates over the 5 trial splits, and the balanced accuracy:
+#: the numpy solver of commit 6566356 run on the schema-3 samples (tests/data/README.md)
 NUMPY_FIGURES = {
-    "arapi2020": ([0.9523809523809523, 0.8941798941798942, 0.9312169312169312, 0.8941798941798942, 0.9417989417989417],
-                  [0.6666666666666666, 0.5978835978835979, 0.5608465608465608, 0.6455026455026455, 0.6137566137566137],
-                  0.9285714285714286),
-    "averta2021": ([0.8818181818181818, 0.9409090909090909, 0.9863636363636363, 0.9363636363636364, 0.9727272727272728],
-                   [0.8590909090909091, 0.7272727272727273, 0.5227272727272727, 0.7863636363636364, 0.75],
-                   0.5806451612903226),
+    "arapi2020": ([0.9490740740740741, 0.9768518518518519, 0.9490740740740741, 0.9629629629629629, 0.9675925925925926],
+                  [0.8425925925925926, 0.8333333333333334, 0.8564814814814815, 0.8009259259259259, 0.8611111111111112],
+                  0.8382352941176471),
+    "averta2021": ([0.9454545454545454, 0.9545454545454546, 0.9681818181818181, 0.9818181818181818, 0.9318181818181818],
+                   [0.7, 0.7681818181818182, 0.85, 0.7954545454545454, 0.8363636363636363],
+                   0.9090909090909092),
 }  # fmt: skip
 
 
@@ -39,5 +40,5 @@ def test_leakage_logistic_keeps_the_numpy_figures():
     """The 3-class case: the paper's segmentation leaks the label through the length."""
     segs = segment(load_dataset(DATA / "sample_arapi2020.h5"), 0.0, mode="paper")
     result = leakage_baseline(segs, n_splits=10)
-    expected = {"majority": 0.4, "nearest_centroid": 0.8, "logistic": 0.9, "knn5": 0.8}
+    expected = {"majority": 0.5, "nearest_centroid": 0.8, "logistic": 0.825, "knn5": 0.825}
     assert result.accuracy == pytest.approx(expected, abs=1e-12)

@@ -491,9 +491,12 @@ def test_imu_features_separate_slipping_from_stable_windows(samples, name):
     result = slip_baseline(samples[name], test_fraction=0.3, seed=0, repeats=5)
     assert result.accuracy >= 0.80, result.summary()
     assert result.mean_accuracy >= 0.80, result.summary()
-    # over 5 trial splits: one split of 5-7 test trials holds few slip windows (slips come late)
-    assert result.mean_accuracy > float(np.mean(result.split_majority_rates)) + 0.15, result.summary()
-    assert 0.1 < result.slipping_fraction_test < 0.9
+    # over 5 trial splits: one split of 5-8 test trials holds few slip windows (slips come
+    # late, 8-21 % of the windows), so the majority rate is high: the balanced accuracy
+    # (chance 0.5) says whether both kinds of window are recognised
+    assert result.mean_accuracy > float(np.mean(result.split_majority_rates)) + 0.1, result.summary()
+    assert result.balanced_accuracy >= 0.8, result.summary()
+    assert 0.05 < result.slipping_fraction_test < 0.9
 
 
 # --------------------------------------------------------------------------- CLI views

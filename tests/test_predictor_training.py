@@ -206,7 +206,8 @@ def test_fine_tune_on_some_objects_and_evaluate_on_the_others(tmp_path):
     base, tuned = tmp_path / "base", tmp_path / "tuned"
     _train("gru", base)
     objects = sorted({t.meta["object"] for t in load_dataset(AVERTA)})
-    pick = objects[:2]
+    assert len(objects) >= 2
+    pick = objects[:-1]  # fine-tune on all but one object, evaluate on that one
     cfg = train("gru", AVERTA, tuned, delta=1, epochs=1, init=base, objects=pick, progress=False,
                 weights_dtype="float16")  # fmt: skip
     assert cfg["objects"] == pick and cfg["init"]["path"] == str(base) and cfg["weights_dtype"] == "float16"

@@ -253,3 +253,26 @@ def leakage_baseline(segments, n_splits: int = 10, seed: int = 0, features=None)
         n_splits=n_splits,
         n_items=len(y),
     )
+
+
+# --------------------------------------------------------------------------- cross-file checks
+
+
+def segment_features(segments, window: int = 35, hop: int = 17) -> np.ndarray:
+    """One feature vector per segment: the mean and the maximum over its windows of
+    :func:`window_features` (the padding left out)."""
+    rows = []
+    for x, pad in zip(segments.x, segments.pad):
+        f = window_features(x[int(pad):], window, hop)
+        rows.append(np.concatenate([f.mean(axis=0), f.max(axis=0)]))
+    return np.stack(rows)
+
+
+def segment_signal_accuracy(train, test, l2: float = 1e-2) -> tuple[int, int]:
+    """Test hits and items of a logistic regression on :func:`segment_features`, trained on the
+    ``train`` segments (another file, other root seeds) and evaluated on the ``test`` ones."""
+    if len(np.unique(train.label)) < 2:
+        raise ValueError("the training segments hold one class only")
+    model = make_pipeline(StandardScaler(), logistic_regression(l2, len(train)))
+    predicted = model.fit(segment_features(train), train.label).predict(segment_features(test))
+    return int(np.sum(predicted == test.label)), len(test)

@@ -72,6 +72,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     base.add_argument("--test-fraction", type=fraction, default=0.3, help="held-out fraction of trials")
     base.add_argument("--delta", type=non_negative_float, default=1.0, help="paper-2 cut before the drop (s)")
     base.add_argument("--offset", type=finite_float, default=0.0, help="aligned segments: start relative to the lift (s)")
+    base.add_argument("--train", type=pathlib.Path, default=None,
+                      help="a training file of other root seeds: fit the metadata lookup and the signal baseline "
+                           "on it and score them on --data's Delta segments (lead mode) and trials")  # fmt: skip
 
     export = dsub.add_parser("export", help="write a dataset file as a Minari dataset (needs the datasets extra)")
     export.add_argument("--data", required=True, type=pathlib.Path)
@@ -150,6 +153,10 @@ def _info(args, data) -> int:
           f"layout {a['imu_layout']}, root seed {a['root_seed']}, {len(data)}/{a['n_trials']} trials stored, "
           f"{len(data.skipped)} skipped {[s['index'] for s in data.skipped] or ''}")  # fmt: skip
     print(f"class2: {data.class_counts('class2')}; class3: {data.class_counts('class3')}")
+    from softgrasp_gym.datasets.checks import class_mix, onset_to_drop
+
+    print(class_mix(data).summary())
+    print(onset_to_drop(data).summary())
     print(f"softgrasp-gym {a['package_version']}, MuJoCo {a['mujoco_version']}, {a['sample_rate']} Hz, "
           f"{a['duration']} s per trial, channels {a['channels']!r}")  # fmt: skip
     return 0
@@ -159,6 +166,14 @@ def _baseline(args, data, sub) -> int:
     from softgrasp_gym.datasets.baselines import leakage_baseline, slip_baseline
     from softgrasp_gym.datasets.segment import segment
 
+    if args.train is not None:
+        from softgrasp_gym.datasets.storage import load_dataset
+
+        try:
+            train = load_dataset(args.train)
+        except ValueError as error:
+            sub.error(str(error))
+        return _cross_file(train, data, args.delta, sub)
     try:
         print(slip_baseline(data, test_fraction=args.test_fraction, seed=args.seed).summary())
     except ValueError as error:
@@ -175,6 +190,40 @@ def _baseline(args, data, sub) -> int:
             print("  leakage check: needs two classes")
             continue
         print("  " + leakage_baseline(segs, seed=args.seed).summary())
+    return 0
+
+
+def _cross_file(train, test, delta: float, sub) -> int:
+    """The metadata lookup beside the majority rate and the signal baseline, fitted on
+    ``train`` and scored on ``test`` (files of different root seeds)."""
+    from softgrasp_gym.datasets.baselines import segment_signal_accuracy
+    from softgrasp_gym.datasets.checks import Rate, metadata_lookup
+    from softgrasp_gym.datasets.segment import segment
+
+    for name, a in (("train", train.attrs), ("test", test.attrs)):
+        print(f"{name}: {a['protocol']}, hand {a['hand']}, root seed {a['root_seed']}, {a['n_trials']} trials")
+    if train.attrs["root_seed"] == test.attrs["root_seed"]:
+        sub.error(f"--train and --data share root seed {test.attrs['root_seed']}: the check needs unseen seeds")
+    lookup = metadata_lookup([t.meta for t in train], [t.class3 or "none" for t in train],
+                             [t.meta for t in test], [t.class3 or "none" for t in test])  # fmt: skip
+    print(f"whole trials, 3 classes: {lookup.summary()}")
+    try:
+        segs = {name: segment(ds, delta, mode="lead") for name, ds in (("train", train), ("test", test))}
+    except ValueError as error:
+        sub.error(str(error))
+    by_index = {name: {t.index: t.meta for t in ds} for name, ds in (("train", train), ("test", test))}
+    meta = {name: [by_index[name][int(i)] for i in segs[name].trial_index] for name in segs}
+    lookup = metadata_lookup(meta["train"], segs["train"].label.tolist(), meta["test"], segs["test"].label.tolist())
+    print(f"Delta = {delta:g} s segments (lead), {len(segs['test'])} test / {len(segs['train'])} train, "
+          f"test classes {segs['test'].class_counts()}: {lookup.summary()}")  # fmt: skip
+    try:
+        hits, n = segment_signal_accuracy(segs["train"], segs["test"])
+    except ValueError as error:
+        print(f"  signal baseline: none ({error})")
+        return 0
+    signal = Rate(hits, n)
+    print(f"  signal baseline (logistic regression on the segments' IMU features): {signal}; "
+          f"{100 * (signal.value - lookup.lookup.value):+.1f} points over the lookup")  # fmt: skip
     return 0
 
 

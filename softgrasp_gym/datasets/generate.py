@@ -38,6 +38,7 @@ from tqdm import tqdm
 from softgrasp_gym.arguments import SEED_LIMIT
 from softgrasp_gym.datasets.protocols import (
     LAYOUT,
+    PHYSICS,
     PROTOCOLS,
     check_duration,
     check_protocol,
@@ -126,6 +127,7 @@ def check_buildable(protocol: str, hand: str, root_seed: int = 0) -> None:
 def _header(protocol: str, hand: str, root_seed: int, duration: float) -> dict:
     return {
         "schema_version": storage.SCHEMA_VERSION,
+        "physics": PHYSICS,
         "protocol": protocol,
         "hand": hand,
         "root_seed": int(root_seed),

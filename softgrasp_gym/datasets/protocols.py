@@ -1,28 +1,37 @@
-"""Dataset protocols: which trials a paper's acquisition campaign is made of.
+"""Dataset protocols: which trials a paper's acquisition campaign is made of (physics v1).
 
 Every trial is a :class:`TrialSpec` derived from one root seed: trial ``i`` gets the
 ``numpy.random.SeedSequence(root, spawn_key=(i,))`` child, whose first spawned stream draws
-the protocol's choices (object, grasp, intent) and whose second seeds the env. The same
-root seed therefore gives the same trials, whatever the number of workers or the order in
-which they run.
+the protocol's choices (object, grasp) and whose second seeds the env. The same root seed
+therefore gives the same trials, whatever the number of workers or the order in which they
+run. Trials run on ``GraspLift-v1`` (:data:`PHYSICS`).
 
-| protocol | objects | grasps | layout | intended mix (labels come from the simulation) |
-|---|---|---|---|---|
-| ``arapi2020`` | 6 eigen-objects (rough/smooth) | by height | ``arapi16`` | 1/2 free (``none``), 1/2 tethered (``tether``) |
-| ``averta2021`` | 4 handles, +200-700 g | by height (sphere top, cylinder lateral) | ``averta17`` | 1/3 ``none``, 2/3 ``weak_closure`` (central or lateral slips, as physics decides) |
-| ``everyday`` | 12 household objects, 200-700 g | by height | ``averta17`` | 1/2 ``none``, 1/2 ``weak_closure`` |
+| protocol | objects and grasps | layout | scenarios (labels come from the simulation) |
+|---|---|---|---|
+| ``arapi2020`` | the 4 eigen-objects a grasp holds (:data:`ARAPI_OBJECTS`), lateral | ``arapi16`` | 1/2 free (``none``), 1/2 tethered (``tether``) |
+| ``averta2021`` | the handles a grasp holds, top or lateral (:data:`AVERTA_GRASPS`), +200-700 g | ``averta17`` | every trial ``sag_pull``: the grip sags while the second arm pulls sideways |
+| ``everyday`` | 12 household objects, 200-700 g, by height | ``averta17`` | 1/2 ``none``, 1/2 ``weak_closure`` |
 
-Averta's slip directions are left to physics, not written as labels: every failure intent
-takes a sagging grip (``weak_closure``), and gravity then pulls along the palm normal in a
-top grasp and across the fingers in a lateral grasp, while the object's shape decides how
-it actually leaves the hand (a lateral grasp of a smooth cylinder mostly slides out along
-the fingers, a central slip). The paper's second-arm pull is not used: with a sagging grip
-it ejects the object from the simulated hand (5 of 6 pull trials diverged when we tried),
-and with a firm one it never makes anything slip (0 of 7).
+Which grasp holds which object was measured on physics v1 (the scripted grasp at full
+effort, free, two seeds each; the README's "Protocols" table, for both hands): the
+pyramids are held by neither grasp (top: the thumb meets the table before the palm meets
+the apex, and the fingertips squeeze the slanted faces out; lateral: the object pops out at
+the lift) and the smooth handle sphere by neither (it slides out of the fingertips at the
+lift), so no protocol uses them; the smooth cylinder and the L-shapes only laterally.
+
+Averta's trials are all alike in what is drawn, and different in what happens: the motor's
+force limit sags (over 5-8 s) to a depth drawn on both sides of where that grasp of that
+object stops holding (measured), while the second arm pulls the object horizontally in any
+direction with 0-40 N from a random moment of the hold (its grip a 2 kN/m spring, as an
+arm's Cartesian impedance). Whether
+the grasp holds, and whether the object leaves along the fingers (``central``) or across
+them (``lateral``), follow from the sag depth, the pull's force and direction and the mass:
+the class is left to the physics of each trial, and a lookup on what was drawn (object,
+scenario, grasp, mass) must not predict it (:mod:`softgrasp_gym.datasets.checks`).
 
 The scripted arm lifts slowly (:data:`LIFT_SPEED`, 3 cm/s), as a careful demonstrator
 does: a tethered object is then pulled out of the hand over seconds, not in one jerk, and
-weak-closure slips develop within the trial (:data:`TRIAL_DURATIONS`).
+sags develop within the trial (:data:`TRIAL_DURATIONS`).
 """
 
 from __future__ import annotations
@@ -42,9 +51,34 @@ TRIAL_DURATIONS = {"arapi2020": 7.0, "averta2021": 11.0, "everyday": 11.0}
 DURATION_RANGE = (1 / 70, 600.0)
 LIFT_SPEED = 0.03  # m/s, the scripted arm's lift in every protocol
 EVERYDAY_GROUP = "everyday"
+PHYSICS = "v1"  # the physics version every protocol's trials run on
+TRIAL_ENV = "softgrasp/GraspLift-v1"
 
-#: Motor force fractions that make weak-closure trials slip rather than never lift.
+#: Motor force fractions that make the everyday protocol's weak-closure trials slip.
 SLIP_EFFORT = (0.12, 0.3)
+#: Arapi's eigen-objects that the lateral grasp holds at full effort (both hands; the
+#: pyramids are held by no grasp)
+ARAPI_OBJECTS = ("cylinder_rough", "cylinder_smooth", "lshape_rough", "lshape_smooth")
+#: Averta's handles that each grasp holds at full effort, each with the range its sag depth
+#: is drawn from: it straddles the depth at which that grasp of that handle stops holding.
+AVERTA_GRASPS = {
+    "top": (("handle_sphere_rough", (0.15, 0.4)), ("handle_cylinder_rough", (0.25, 0.5))),
+    "lateral": (
+        ("handle_sphere_rough", (0.1, 0.3)),
+        ("handle_cylinder_rough", (0.03, 0.15)),
+        ("handle_cylinder_smooth", (0.005, 0.04)),
+    ),
+}
+#: s over which Averta's sag falls to its depth: slow, so that the grip crosses the depth at
+#: which it stops holding gradually, as a tiring grip does
+AVERTA_SAG_RAMP = (5.0, 8.0)
+#: N, the second arm's pull (any horizontal direction; its grip a 2 kN/m spring, as an arm's
+#: Cartesian impedance): from nothing to what a firm grasp still holds
+AVERTA_PULL = (0.0, 40.0)
+#: s after lift-off at which the second arm starts pulling: any time of the hold, so that
+#: when a trial fails does not tell how
+AVERTA_PULL_DELAY = (0.5, 6.0)
+PULL_STIFFNESS = 2000.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,10 +92,13 @@ class TrialSpec:
     object: str
     grasp: str
     scenario: str
-    intent: str  # what the protocol aimed for: success or failure
+    intent: str  # what the protocol aimed for: success, failure, or any (left to physics)
     env_seed: int
     pull_angles: tuple[float, ...] | None = None
     weak_effort: tuple[float, float] | None = None
+    weak_ramp: tuple[float, float] | None = None
+    pull_force: tuple[float, float] | None = None
+    pull_delay: tuple[float, float] | None = None
     mass_range: tuple[float, float] | None = None
     lift_speed: float = LIFT_SPEED
 
@@ -97,24 +134,17 @@ def trial_spec(protocol: str, index: int, root_seed: int, hand: str) -> TrialSpe
     env_seed = int(env_seq.generate_state(1, dtype=np.uint32)[0])
     layout = LAYOUT[protocol]
     if protocol == "arapi2020":
-        objects = OBJECT_GROUPS["eigen"]
-        obj = objects[index // 2 % len(objects)]
+        obj = ARAPI_OBJECTS[index // 2 % len(ARAPI_OBJECTS)]
         tethered = index % 2 == 1
         return TrialSpec(
-            protocol, index, hand, layout, obj, grasp_for(obj),
+            protocol, index, hand, layout, obj, "lateral",
             "tether" if tethered else "none", "failure" if tethered else "success", env_seed,
         )  # fmt: skip
     if protocol == "averta2021":
-        objects = OBJECT_GROUPS["handles"]
-        obj = objects[int(rng.integers(len(objects)))]
-        grasp = grasp_for(obj)  # tall handles lateral, short ones top (Averta 2021)
-        intent = ("success", "failure", "failure")[index % 3]
-        if intent == "success":
-            return TrialSpec(protocol, index, hand, layout, obj, grasp, "none", intent, env_seed)
-        return TrialSpec(
-            protocol, index, hand, layout, obj, grasp, "weak_closure", intent, env_seed,
-            weak_effort=SLIP_EFFORT,
-        )  # fmt: skip
+        grasp = ("top", "lateral")[int(rng.integers(2))]
+        obj, sag = AVERTA_GRASPS[grasp][int(rng.integers(len(AVERTA_GRASPS[grasp])))]
+        return TrialSpec(protocol, index, hand, layout, obj, grasp, "sag_pull", "any", env_seed, weak_effort=sag,
+                         weak_ramp=AVERTA_SAG_RAMP, pull_force=AVERTA_PULL, pull_delay=AVERTA_PULL_DELAY)
     objects = OBJECT_GROUPS[EVERYDAY_GROUP]
     obj = objects[int(rng.integers(len(objects)))]
     weak = index % 2 == 1

@@ -1,9 +1,10 @@
 """HDF5 storage of labelled IMU datasets: the file layout, part files and the reader.
 
-File layout (``schema_version`` 2; HDF5 file format 1.10 or later)::
+File layout (``schema_version`` 3; HDF5 file format 1.10 or later)::
 
     /                           root attributes:
-        schema_version          int, 2 (2 added lift_speed)
+        schema_version          int, 3 (2 added lift_speed; 3: physics v1, weak_ramp, pull_force, pull_delay)
+        physics                 the physics version the trials ran on ("v1": GraspLift-v1)
         protocol                "arapi2020" | "averta2021" | "everyday"
         hand                    "softhand" | "rbo" | ...
         imu_layout              "arapi16" | "averta17"
@@ -26,14 +27,15 @@ File layout (``schema_version`` 2; HDF5 file format 1.10 or later)::
         time         (T,)  float64  sample times (s)
         attributes: index, protocol, hand, imu_layout, object, grasp, scenario, intent,
             mass (kg), friction, scenario_params (JSON), pull_angles / weak_effort /
-            mass_range (JSON, null when unused), lift_speed (m/s, the scripted lift), env_seed (the seed of the attempt that
+            weak_ramp / pull_force / pull_delay / mass_range (JSON, null when unused: the ranges the
+            trial's scenario was drawn from), lift_speed (m/s, the scripted lift), env_seed (the seed of the attempt that
             produced the data), spec_env_seed (the trial spec's seed), attempts (1 = first
             try), failed, lift_time, onset_time, drop_time (s, NaN when absent),
             onset_index (-1 when absent), direction, class2, class3 ("" when absent; class3
             is absent for a failure of unknown direction)
 
 A part file (``PATH.parts/00000.h5``, written during generation) holds one trial in a group
-``trial`` laid out as above, plus the root attributes ``schema_version``, ``protocol``,
+``trial`` laid out as above, plus the root attributes ``schema_version``, ``physics``, ``protocol``,
 ``hand``, ``root_seed``, ``duration`` and ``index`` so a resumed run can check that it belongs to the
 same generation; a trial that could not be simulated leaves a part with ``skipped=1`` and
 no ``trial`` group.
@@ -57,7 +59,7 @@ import numpy as np
 
 from softgrasp_gym.io import atomic_path
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 #: HDF5 format bounds: 1.10 features (compact chunk indexes: ~20 kB less per trial)
 LIBVER = ("v110", "latest")
 SAMPLE_RATE = 70.0
@@ -74,7 +76,7 @@ ARRAYS: dict[str, tuple[np.dtype, tuple]] = {
     "time": (np.dtype(np.float64), ()),
 }
 ROOT_ATTRS = (
-    "schema_version", "protocol", "hand", "imu_layout", "root_seed", "n_trials", "sample_rate",
+    "schema_version", "physics", "protocol", "hand", "imu_layout", "root_seed", "n_trials", "sample_rate",
     "duration", "package_version", "mujoco_version", "channels", "skipped_trials",
 )  # fmt: skip
 #: trial attribute -> kind ("str", "int", "float", "opt_float", "opt_int", "opt_str", "bool", "json")
@@ -92,6 +94,9 @@ TRIAL_ATTRS: dict[str, str] = {
     "scenario_params": "json",
     "pull_angles": "json",
     "weak_effort": "json",
+    "weak_ramp": "json",
+    "pull_force": "json",
+    "pull_delay": "json",
     "mass_range": "json",
     "lift_speed": "float",
     "env_seed": "int",
@@ -106,7 +111,7 @@ TRIAL_ATTRS: dict[str, str] = {
     "class2": "str",
     "class3": "opt_str",
 }
-HEADER_ATTRS = ("schema_version", "protocol", "hand", "root_seed", "duration")
+HEADER_ATTRS = ("schema_version", "physics", "protocol", "hand", "root_seed", "duration")
 PART_ATTRS = (*HEADER_ATTRS, "index")
 
 
@@ -247,6 +252,9 @@ def record_meta(record, attempts: int, spec_env_seed: int) -> dict[str, Any]:
         "scenario_params": meta["scenario_params"],
         "pull_angles": meta["pull_angles"],
         "weak_effort": meta["weak_effort"],
+        "weak_ramp": meta["weak_ramp"],
+        "pull_force": meta["pull_force"],
+        "pull_delay": meta["pull_delay"],
         "mass_range": meta["mass_range"],
         "lift_speed": meta["lift_speed"],
         "env_seed": meta["env_seed"],

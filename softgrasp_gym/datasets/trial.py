@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 from softgrasp_gym.controllers.scripted import ScriptedGrasp, ScriptedGraspConfig
-from softgrasp_gym.datasets.protocols import TrialSpec, trial_duration
+from softgrasp_gym.datasets.protocols import PULL_STIFFNESS, TRIAL_ENV, TrialSpec, trial_duration
 from softgrasp_gym.sim import PhysicsError
 from softgrasp_gym.physics.labels import CLASSES_3, PHASES, TrialLabels, per_sample_labels
 from softgrasp_gym.physics.scenarios import ScenarioSpec
@@ -41,13 +41,16 @@ class TrialRecord:
 
 
 def make_trial_env(spec: TrialSpec) -> gym.Env:
-    """The GraspLift env configured for a trial (unwrapped: the trial ignores termination)."""
+    """The GraspLift-v1 env configured for a trial (unwrapped: the trial ignores termination)."""
     scenario_spec = ScenarioSpec(
         pull_angles=spec.pull_angles,
         **({"weak_effort": spec.weak_effort} if spec.weak_effort is not None else {}),
+        **({"weak_ramp": spec.weak_ramp} if spec.weak_ramp is not None else {}),
+        **({"pull_force": spec.pull_force, "pull_stiffness": PULL_STIFFNESS} if spec.pull_force is not None else {}),
+        **({"pull_delay": spec.pull_delay} if spec.pull_delay is not None else {}),
     )
     env = gym.make(
-        "softgrasp/GraspLift-v0",
+        TRIAL_ENV,
         hand=spec.hand,
         imu_layout=spec.imu_layout,
         objects=spec.object,

@@ -23,8 +23,9 @@ Per sample (70 Hz):
 
 Per trial (non-causal, :meth:`GraspLabeler.finish`): a trial fails when the object was
 dropped, is no longer held at the end, ends ``lost_distance`` away from where the grasp
-held it at the lift start, or rose less than half as much as the arm (held back, e.g. by a
-tether that drags the hand down); ``Y`` is 0 before the onset and 1 from the onset
+held it at the lift start, rose less than half as much as the arm, or still holds the wrist
+``held_back_lag`` below the arm's target at the end (held back, e.g. by a tether that the
+grasp does not let go of: the arm stalls with the object in the hand); ``Y`` is 0 before the onset and 1 from the onset
 on for failures, all zeros for successes (Arapi 2020); the 3-class label is success,
 central or lateral slip (Averta 2021), or ``None`` for a failure with no detected slip
 (e.g. the object was never lifted), which the 3-class protocols leave out.
@@ -109,6 +110,7 @@ class GraspLabeler:
         self._final_displacement = 0.0
         self._heights_at_lift: tuple[float, float] | None = None
         self._rise = (0.0, 0.0)  # arm target and object rise since the lift start
+        self._held_back = False  # the latest sample: in the hand, holding the wrist back
 
     def update(self, sim) -> dict:
         """Label the latest sample of ``sim``; returns the per-sample labels."""
@@ -146,6 +148,7 @@ class GraspLabeler:
             self._final_displacement = float(np.linalg.norm(displacement))
             angle = _rotation_angle(ref_rot.T @ rotation)
             held_back = target_height - wrist_height > s.held_back_lag
+            self._held_back = held_back and bool(touching.any())
             if self.onset_time is None and (
                 np.linalg.norm(displacement) > s.slip_distance or angle > s.slip_rotation
             ):
@@ -194,7 +197,7 @@ class GraspLabeler:
         displaced = self._final_displacement > self.spec.lost_distance
         arm_rise, object_rise = self._rise
         left_behind = arm_rise > 2.0 * self.spec.lifted_height and object_rise < 0.5 * arm_rise
-        failed = self.drop_time is not None or not held_at_end or displaced or left_behind
+        failed = self.drop_time is not None or not held_at_end or displaced or left_behind or self._held_back
         if failed and self.onset_time is None:
             # held to the end of the record but not off the table, or never lifted at all
             # not held at the end without a detected slip (e.g. never lifted): the failure

@@ -1,0 +1,113 @@
+"""Dataset checks (onset -> drop, class mix, metadata lookup) and their intervals."""
+
+from __future__ import annotations
+
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from softgrasp_gym.datasets.checks import (
+    MASS_BIN,
+    bootstrap_median,
+    class_mix,
+    metadata_key,
+    metadata_lookup,
+    onset_to_drop,
+    wilson,
+)
+from softgrasp_gym.datasets.storage import load_dataset
+
+DATA = pathlib.Path(__file__).parent / "data"
+
+
+@pytest.mark.parametrize("k, n", [(0, 1), (0, 10), (3, 10), (10, 10), (57, 360), (1, 2)])
+def test_wilson_matches_scipy(k, n):
+    stats = pytest.importorskip("scipy.stats")
+    ci = stats.binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+    assert wilson(k, n) == pytest.approx((ci.low, ci.high), abs=1e-12)
+    assert all(np.isnan(wilson(0, 0)))
+
+
+def test_bootstrap_median_is_seeded_and_brackets_the_median():
+    values = np.random.default_rng(0).exponential(1.0, size=200)
+    lo, hi = bootstrap_median(values, seed=3)
+    assert (lo, hi) == bootstrap_median(values, seed=3)
+    assert lo < np.median(values) < hi
+    assert hi - lo < 0.5
+
+
+def test_onset_to_drop_and_class_mix_read_the_labels():
+    data = load_dataset(DATA / "sample_averta2021.h5")
+    result = onset_to_drop(data)
+    expected = [t.meta["drop_time"] - t.meta["onset_time"] for t in data
+                if t.meta["failed"] and t.meta["drop_time"] is not None]  # fmt: skip
+    assert sorted(result.times.tolist()) == pytest.approx(sorted(expected))
+    assert result.failures == data.class_counts("class2")["failure"]
+    assert result.at_least_1s.k == sum(v >= 1.0 for v in expected)
+    lo, hi = result.median_interval
+    assert lo <= np.median(expected) <= hi
+    assert "onset -> drop" in result.summary()
+    mix = class_mix(data)
+    assert mix.counts == {str(k): v for k, v in data.class_counts("class3").items()}
+    assert mix.n == len(data)
+    for label, objects in mix.by_object.items():
+        assert sum(objects.values()) == mix.counts[label]
+
+
+def _meta(obj, mass, scenario="sag_pull", grasp="top"):
+    return {"object": obj, "scenario": scenario, "grasp": grasp, "mass": mass}
+
+
+def test_metadata_lookup_scores_what_the_draw_decides():
+    """A label that follows the object is found by the lookup; one that does not is not."""
+    rng = np.random.default_rng(0)
+    objects = ["a", "b", "c"]
+    train = [_meta(objects[i % 3], rng.uniform(0.2, 0.7)) for i in range(90)]
+    test = [_meta(objects[i % 3], rng.uniform(0.2, 0.7)) for i in range(60)]
+    by_object = {"a": "success", "b": "central", "c": "lateral"}
+    decided = metadata_lookup(train, [by_object[m["object"]] for m in train],
+                              test, [by_object[m["object"]] for m in test])  # fmt: skip
+    assert decided.lookup.value == 1.0 and decided.excess > 0.6
+    labels = ["success", "central", "lateral"]
+    noise = metadata_lookup(train, [labels[i] for i in rng.integers(3, size=90)],
+                            test, [labels[i] for i in rng.integers(3, size=60)])  # fmt: skip
+    assert abs(noise.excess) < 0.2
+    lo, hi = noise.lookup.interval
+    assert lo <= noise.lookup.value <= hi
+
+
+def test_metadata_lookup_cells_and_unseen_ones():
+    assert metadata_key(_meta("a", 0.25)) == ("a", "sag_pull", "top", int(0.25 // MASS_BIN))
+    train = [_meta("a", 0.25), _meta("a", 0.26), _meta("a", 0.27), _meta("b", 0.3)]
+    result = metadata_lookup(train, ["central", "central", "success", "success"],
+                             [_meta("a", 0.29), _meta("z", 0.3)], ["central", "success"])  # fmt: skip
+    # cell (a, 0.2 kg) -> central; unseen z -> the training majority (a tie: central < success)
+    assert result.lookup.k == 1 and result.unseen == 1 and result.cells == 2
+    with pytest.raises(ValueError, match="training and test"):
+        metadata_lookup([], [], [_meta("a", 0.3)], ["central"])
+
+
+def _softgrasp(*args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "softgrasp_gym.cli", "dataset", *args],
+                          capture_output=True, text=True, timeout=600)  # fmt: skip
+
+
+def test_cli_info_and_cross_file_baseline(tmp_path):
+    sample = DATA / "sample_averta2021.h5"
+    info = _softgrasp("info", "--data", str(sample))
+    assert info.returncode == 0, info.stderr
+    assert "class mix over 16 trials" in info.stdout and "onset -> drop" in info.stdout
+    same = _softgrasp("baseline", "--data", str(sample), "--train", str(sample))
+    assert same.returncode == 2 and "share root seed" in same.stderr
+    other = tmp_path / "other_seed.h5"
+    shutil.copy(sample, other)
+    with h5py.File(other, "a") as f:
+        f.attrs["root_seed"] = np.int64(99)
+    cross = _softgrasp("baseline", "--data", str(sample), "--train", str(other))
+    assert cross.returncode == 0, cross.stderr
+    assert "metadata lookup" in cross.stdout and "majority class" in cross.stdout and "signal baseline" in cross.stdout
