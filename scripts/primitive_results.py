@@ -68,7 +68,8 @@ def oracle(args) -> int:
     return 0
 
 
-ENTRY_NAMES = {"label": "human-label", "correction": "correction-oracle", "covariation": "covariation"}
+ENTRY_NAMES = {"label": "human-label", "correction": "correction-oracle", "covariation": "covariation",
+               "classifier": "cnn-classifier"}
 
 
 def entry_name(policy: str) -> str:
@@ -147,13 +148,12 @@ def report(args) -> int:
     fixed = {r["policy"].split(":")[1]: r for r in select if r["policy"].startswith("fixed:")}
     if select:
         lines += ["## PrimitiveSelect-v0: 111 test configurations of the 24 unseen objects", "",
-                  "| policy | success | drops |", "|---|---|---|"]
+                  "| entry | policy | success |", "|---|---|---|"]
         for run in sorted(select, key=lambda r: -docs[r["policy"]]["metrics"]["success_rate"]["value"]):
-            m = docs[run["policy"]]["metrics"]
-            lines.append(f"| {run['policy']} | {rate([x['success'] for x in run['records']])} | {m['drop_rate']['value']:.3f} |")
+            lines.append(f"| {docs[run['policy']]['entry']} | `{run['policy']}` | {rate([x['success'] for x in run['records']])} |")
         if len(fixed) == len(PRIMITIVE_NAMES):
             any_ok = [any(fixed[p]["records"][i]["success"] for p in PRIMITIVE_NAMES) for i in range(len(fixed["top"]["records"]))]
-            lines += [f"| upper bound: any fixed primitive holds the configuration | {rate(any_ok)} | |", ""]
+            lines += [f"| upper bound | any fixed primitive holds the configuration | {rate(any_ok)} |", ""]
             records = fixed["top"]["records"]
             lines += ["### Per primitive, beside the chapter's", "",
                       "The chapter's rates are over the configurations its classifier gave each primitive (81.1 % "
@@ -178,10 +178,9 @@ def report(args) -> int:
                   "", *detection_table(select), ""]
     if adapt:
         lines += ["## ReactiveAdapt-v0: 111 test configurations (objects labelled Top, Top-left, Top-right, Lateral)", "",
-                  "| policy | success | drops |", "|---|---|---|"]
+                  "| entry | policy | success |", "|---|---|---|"]
         for run in sorted(adapt, key=lambda r: -docs[r["policy"]]["metrics"]["success_rate"]["value"]):
-            m = docs[run["policy"]]["metrics"]
-            lines.append(f"| {run['policy']} | {rate([x['success'] for x in run['records']])} | {m['drop_rate']['value']:.3f} |")
+            lines.append(f"| {docs[run['policy']]['entry']} | `{run['policy']}` | {rate([x['success'] for x in run['records']])} |")
         lines.append("")
     atomic_write_text(args.out, "\n".join(lines) + "\n")
     print("\n".join(lines))

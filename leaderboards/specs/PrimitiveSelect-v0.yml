@@ -35,5 +35,4 @@ object_split:
     - household_test_carton0_rough
 metrics:
   success_rate: {direction: higher, kind: rate}
-  drop_rate: {direction: lower, kind: rate}
 primary: success_rate
