@@ -76,7 +76,7 @@ def test_paper_sized_shapes_follow_the_layout(layout):
         assert pred(x).shape == (2, t, 2)
     assert clf.features[0].kernel_size == (11, 11) and clf.features[0].stride == (4, 4)
     assert [m.out_channels for m in clf.features if isinstance(m, torch.nn.Conv2d)] == [64, 96, 96]
-    assert clf.rows == {96: 3, 102: 4}[c]
+    assert clf.rows == {78: 3, 96: 3, 102: 4}[c]  # the map height after the three pools
     assert clf.head[1].in_features == 96 * clf.rows * 8 and clf.head[3].out_features == 512
     assert pred.lstm.input_size == 64 * (c - 9) and pred.lstm.hidden_size == 128 and pred.lstm.num_layers == 2
     assert pred.drop.p == 0.5
@@ -427,3 +427,23 @@ def test_push_accepts_tensors_and_masks():
     assert np.isnan(online.push(_samples([0, 0, 0])).probs).sum() == 0
     with pytest.raises(ValueError, match="real numbers"):
         online.push(np.full((3, 16, 6), "a"))
+
+
+def test_trigger_rules_from_recorded_decisions():
+    from softgrasp_gym.predictor.evaluate import first_triggers
+
+    # 2 trials, classes (success, central, lateral); 6 decision ticks 14 samples apart
+    ticks = np.arange(1, 7) * 14 - 1
+    probs = np.zeros((6, 2, 3))
+    probs[:, 0] = [0.1, 0.8, 0.1]  # trial 0: central, confidently, from the first tick
+    probs[:, 1] = [0.2, 0.3, 0.5]  # trial 1: lateral, unconfidently
+    probs[2, 1] = [0.9, 0.05, 0.05]  # ... with a success decision at tick 2
+    first, cls = first_triggers(probs, ticks, success=0, k=3)
+    assert first.tolist() == [ticks[2], ticks[5]] and cls.tolist() == [1, 2]
+    first, cls = first_triggers(probs, ticks, success=0, k=3, confidence=0.6)
+    assert first.tolist() == [ticks[2], -1] and cls.tolist() == [1, -1]
+    allowed = np.zeros((2, ticks[-1] + 1), dtype=bool)
+    allowed[:, ticks[1] :] = True
+    allowed[0, ticks[3]] = False  # a decision that may not count breaks the run
+    first, _ = first_triggers(probs, ticks, success=0, k=3, allowed=allowed)
+    assert first.tolist() == [-1, ticks[5]]

@@ -21,7 +21,11 @@ Metrics (all computed from the model's outputs):
   decisions), and for the windowed reference the trigger figures: failures triggered
   before their drop (%), with the right slip class (gru), the lead time (drop - trigger),
   false triggers on success trials, and the online trial accuracy (a success without a
-  trigger, a failure triggered before its drop, with its class for the gru).
+  trigger, a failure triggered before its drop, with its class for the gru); the phase at
+  which successes were falsely triggered; and the same figures under other trigger rules
+  computed from the same decisions (:func:`first_triggers`): closure-gated (no trigger
+  before the hand has closed and settled, from its own encoder), a confidence threshold,
+  and both.
 
 ``objects`` / ``exclude_objects`` restrict the evaluated file to some objects (every item
 of the restricted file is evaluated; the unseen-objects protocol). A checkpoint fine-tuned
@@ -235,6 +239,58 @@ def _trigger_class_of(classes: list[str], trial) -> int:
     return classes.index(name) if name in classes else -1
 
 
+#: Closure-gated trigger rule: no trigger until this long after the closure encoder first
+#: read ``GATE_CLOSURE`` (the hand has closed on the object and settled); the encoder is the
+#: hand's own sensor, so the rule runs online as the glove does.
+GATE_CLOSURE = 0.3
+GATE_DELAY = 1.0  # s
+#: Confidence rule: a decision counts towards the k in a row only if its slip class has at
+#: least this probability (the argmax rule is ``CONFIDENCE = 0``).
+CONFIDENCE = 0.9
+
+
+def first_triggers(probs: np.ndarray, ticks: np.ndarray, success: int, k: int, confidence: float = 0.0,
+                   allowed: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """First trigger of each trial under a trigger rule, from the recorded 5 Hz decisions.
+
+    Args:
+        probs: ``(n_ticks, n_trials, n_classes)`` softmax of each decision.
+        ticks: ``(n_ticks,)`` sample index of each decision.
+        success: index of the no-slip class.
+        k: decisions of one slip class in a row that fire the trigger.
+        confidence: minimum probability of that class for a decision to count.
+        allowed: ``(n_trials, T)`` bool, where a decision may count (``None``: everywhere);
+            a decision that may not count breaks the run.
+
+    Returns:
+        ``(first, cls)``: the sample index (-1: never) and class of each trial's first trigger.
+    """
+    n = probs.shape[1]
+    first, cls = np.full(n, -1), np.full(n, -1)
+    run, run_class = np.zeros(n, dtype=int), np.full(n, -1)
+    for tick, p in zip(ticks, probs):
+        pred = p.argmax(axis=1)
+        counts = (pred != success) & (p[np.arange(n), pred] >= confidence)
+        if allowed is not None:
+            counts &= allowed[:, tick]
+        run = np.where(counts & (pred == run_class), run + 1, np.where(counts, 1, 0))
+        run_class = np.where(counts, pred, -1)
+        new = (run == k) & (first < 0)
+        first[new], cls[new] = tick, pred[new]
+    return first, cls
+
+
+def closure_gate(trials: list, sample_rate: float) -> np.ndarray:
+    """``(n_trials, T)`` bool: :data:`GATE_DELAY` after the encoder first read :data:`GATE_CLOSURE`."""
+    allowed = np.zeros((len(trials), len(trials[0].time)), dtype=bool)
+    delay = int(round(GATE_DELAY * sample_rate))
+    for row, t in zip(allowed, trials):
+        closed = np.flatnonzero(t.closure >= GATE_CLOSURE)
+        if closed.size:
+            row[closed[0] + delay :] = True
+    return allowed
+
+
 def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate: float = 5.0) -> dict[str, Any]:
     """Replays whole trials through the online loop in both modes (see the module docstring)."""
     lengths = {len(t.time) for t in trials}
@@ -244,18 +300,61 @@ def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate
     runs = {}
     for mode in ("windowed", "streaming"):
         online = OnlinePredictor(model, len(trials), config=config, mode=mode, k=k, inference_rate=rate)
-        preds, first_trigger, trigger_class = [], np.full(len(trials), -1), np.full(len(trials), -1)
+        preds, probs, ticks = [], [], []
+        first_trigger, trigger_class = np.full(len(trials), -1), np.full(len(trials), -1)
         for step in range(x.shape[1]):
             d = online.push(x[:, step])
             if d.decided.any():
                 preds.append(d.pred.copy())
+                probs.append(d.probs.copy())
+                ticks.append(step)
             new = d.trigger & (first_trigger < 0)
             first_trigger[new], trigger_class[new] = step, d.pred[new]
-        runs[mode] = (np.stack(preds), first_trigger, trigger_class)
+        runs[mode] = (np.stack(preds), first_trigger, trigger_class, np.stack(probs), np.array(ticks))
     agree = runs["windowed"][0] == runs["streaming"][0]
-    _, first, cls = runs["windowed"]
+    _, first, cls, probs, ticks = runs["windowed"]
     sample_rate = float(config["sample_rate"])
     classes = list(model.classes)
+    figures = _trigger_figures(trials, first, cls, classes, sample_rate)
+    success = classes.index("success")
+    rules = {
+        "argmax, k in a row (the paper's)": (first, cls),
+        f"closure-gated ({GATE_DELAY:g} s after the encoder reads {GATE_CLOSURE:g})": first_triggers(
+            probs, ticks, success, k, allowed=closure_gate(trials, sample_rate)),
+        f"confidence >= {CONFIDENCE:g}": first_triggers(probs, ticks, success, k, confidence=CONFIDENCE),
+        f"closure-gated and confidence >= {CONFIDENCE:g}": first_triggers(
+            probs, ticks, success, k, confidence=CONFIDENCE, allowed=closure_gate(trials, sample_rate)),
+    }  # fmt: skip
+    phases = _false_trigger_phases(trials, first)
+    return {
+        "inference_rate_hz": rate,
+        "k": k,
+        "window": online.window,
+        "n_trials": len(trials),
+        "n_decisions": int(agree.size),
+        "streaming_agreement_pct": _pct(agree.sum(), agree.size),
+        **figures,
+        "successes_false_trigger_phase": phases,
+        "trigger_rules": {name: _trigger_figures(trials, f, c, classes, sample_rate) for name, (f, c) in rules.items()},
+    }
+
+
+def _false_trigger_phases(trials: list, first: np.ndarray) -> dict[str, int]:
+    """Phase (the label's) at the first trigger of each falsely triggered success trial."""
+    from softgrasp_gym.physics.labels import PHASES
+
+    counts: dict[str, int] = {}
+    for t, step in zip(trials, first):
+        if t.class2 == "success" and step >= 0:
+            name = PHASES[int(t.phase[step])]
+            counts[name] = counts.get(name, 0) + 1
+    return counts
+
+
+def _trigger_figures(trials: list, first: np.ndarray, cls: np.ndarray, classes: list[str],
+                     sample_rate: float) -> dict[str, Any]:  # fmt: skip
+    """Trigger figures of one rule: failures triggered before the drop (with the right class),
+    the lead time, false triggers on successes and the online trial accuracy."""
     fail_rows, success_rows = [], []
     for t, step, c in zip(trials, first, cls):
         event = _event_index(t)
@@ -270,12 +369,8 @@ def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate
     correct = sum(r[1] for r in fail_rows) + sum(not r for r in success_rows)
     leads = [r[2] for r in fail_rows if r[0] and r[2] is not None]
     return {
-        "inference_rate_hz": rate,
-        "k": k,
-        "window": online.window,
-        "n_trials": len(trials),
-        "n_decisions": int(agree.size),
-        "streaming_agreement_pct": _pct(agree.sum(), agree.size),
+        "n_failures": n_f,
+        "n_successes": n_s,
         "failures_triggered_before_drop_pct": _pct(sum(r[0] for r in fail_rows), n_f),
         "failures_triggered_right_class_pct": _pct(sum(r[1] for r in fail_rows), n_f),
         "mean_trigger_lead_s": float(np.mean(leads)) if leads else None,
@@ -345,6 +440,15 @@ def comparison_markdown(result: dict[str, Any]) -> str:
             f"| mean trigger lead (drop - trigger) | {_fmt(online['mean_trigger_lead_s'], 's')} |",
             f"| false triggers on success trials | {_fmt(online['successes_false_trigger_pct'])} |",
             f"| online trial accuracy | {_fmt(online['online_trial_accuracy_pct'])} |",
+            "",
+            f"False triggers on successes by phase at the trigger: {online['successes_false_trigger_phase'] or 'none'}.",
+            "",
+            "| trigger rule | false triggers on successes | failures triggered before the drop | ... right class "
+            "| mean lead | online trial accuracy |",
+            "|---|---|---|---|---|---|",
+            *(f"| {name} | {_fmt(r['successes_false_trigger_pct'])} | {_fmt(r['failures_triggered_before_drop_pct'])} "
+              f"| {_fmt(r['failures_triggered_right_class_pct'])} | {_fmt(r['mean_trigger_lead_s'], 's')} "
+              f"| {_fmt(r['online_trial_accuracy_pct'])} |" for name, r in online["trigger_rules"].items()),
         ]
     return "\n".join(lines) + "\n"
 
