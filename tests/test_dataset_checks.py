@@ -111,3 +111,26 @@ def test_cli_info_and_cross_file_baseline(tmp_path):
     cross = _softgrasp("baseline", "--data", str(sample), "--train", str(other))
     assert cross.returncode == 0, cross.stderr
     assert "metadata lookup" in cross.stdout and "majority class" in cross.stdout and "signal baseline" in cross.stdout
+
+
+def test_merge_renumbers_trials_and_refuses_other_protocols(tmp_path):
+    from softgrasp_gym.datasets.storage import merge_datasets
+
+    sample = DATA / "sample_arapi2020.h5"
+    other = tmp_path / "rbo.h5"
+    shutil.copy(sample, other)
+    with h5py.File(other, "a") as f:
+        f.attrs["hand"] = "rbo"
+    out = merge_datasets([sample, other], tmp_path / "mixed.h5")
+    merged, a = load_dataset(out), load_dataset(sample)
+    assert len(merged) == 2 * len(a) and merged.attrs["hand"] == "softhand+rbo" and merged.attrs["root_seed"] == -1
+    assert [t.index for t in merged] == list(range(len(merged)))
+    for k, t in enumerate(a):
+        for copy in (merged.trial(k), merged.trial(k + len(a))):
+            assert np.array_equal(copy.imu, t.imu) and copy.meta["object"] == t.meta["object"]
+    with pytest.raises(ValueError, match="at least two"):
+        merge_datasets([sample], tmp_path / "one.h5")
+    with pytest.raises(ValueError, match="protocol"):
+        merge_datasets([sample, DATA / "sample_averta2021.h5"], tmp_path / "bad.h5")
+    cli = _softgrasp("merge", "--data", str(sample), str(DATA / "sample_averta2021.h5"), "--out", str(tmp_path / "x.h5"))
+    assert cli.returncode == 2 and "protocol" in cli.stderr and not (tmp_path / "x.h5").exists()

@@ -1,4 +1,4 @@
-"""``softgrasp dataset ...``: generate, info, plot, baseline, export (hooked into ``softgrasp_gym.cli``).
+"""``softgrasp dataset ...``: generate, info, plot, baseline, merge, export (hooked into ``softgrasp_gym.cli``).
 
 Every argument is checked before any work, outputs included (:func:`softgrasp_gym.io.check_writable`):
 a bad one is an argparse error (exit status 2) naming it, and nothing is written.
@@ -36,7 +36,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     from softgrasp_gym.datasets.protocols import DURATION_RANGE, PROTOCOLS
     from softgrasp_gym.models.hands import HANDS
 
-    dataset = sub.add_parser("dataset", help="labelled IMU datasets: generate, info, plot, baseline, export")
+    dataset = sub.add_parser("dataset", help="labelled IMU datasets: generate, info, plot, baseline, merge, export")
     dsub = dataset.add_subparsers(dest="dataset_command", required=True)
 
     gen = dsub.add_parser("generate", help="simulate a protocol's trials into an HDF5 file")
@@ -76,6 +76,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                       help="a training file of other root seeds: fit the metadata lookup and the signal baseline "
                            "on it and score them on --data's Delta segments (lead mode) and trials")  # fmt: skip
 
+    merge = dsub.add_parser("merge", help="one file of several of one protocol and glove (e.g. both hands: paper 1's mixed)")
+    merge.add_argument("--data", required=True, type=pathlib.Path, nargs="+", help="two or more dataset .h5 files")
+    merge.add_argument("--out", required=True, type=pathlib.Path, help="output .h5")
+
     export = dsub.add_parser("export", help="write a dataset file as a Minari dataset (needs the datasets extra)")
     export.add_argument("--data", required=True, type=pathlib.Path)
     export.add_argument("--format", default="minari", choices=("minari",))
@@ -93,6 +97,16 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         return _generate(args, sub)
     if args.dataset_command == "export":
         return _export(args, sub)
+    if args.dataset_command == "merge":
+        from softgrasp_gym.datasets.storage import merge_datasets
+
+        try:
+            check_writable(args.out, suffixes=(".h5",))
+            out = merge_datasets(args.data, args.out)
+        except ValueError as error:
+            sub.error(str(error))
+        print(f"wrote {out}")
+        return 0
 
     from softgrasp_gym.datasets.storage import load_dataset
 

@@ -458,3 +458,49 @@ def _read_dataset(f: h5py.File, path: pathlib.Path) -> Dataset:
         extra = sorted((stored | skipped_idx) - expected)
         raise ValueError(f"{path}: n_trials={n_trials} but trials {lost[:10]} missing / {extra[:10]} unexpected")
     return Dataset(path=path, attrs=attrs, trials=trials, skipped=skipped)
+
+
+# --------------------------------------------------------------------------- merging
+
+
+def merge_datasets(paths: list[str | os.PathLike], out: str | os.PathLike) -> pathlib.Path:
+    """Write the trials of several files of one protocol and glove (e.g. one per hand: paper
+    1's "mixed" column) into one file, atomically.
+
+    Trials are renumbered in order (file by file, by index), each keeping its attributes
+    (its ``hand`` among them); skipped trials follow the stored ones. The root attributes
+    are the files' shared ones, ``hand`` joins the hands (``"softhand+rbo"``), ``root_seed``
+    is -1 and ``sources`` (JSON) lists each file's path, hand, root seed and trial count.
+
+    Raises:
+        ValueError: fewer than two files, an invalid file, or files that differ in protocol,
+            glove, physics, duration or sample rate.
+    """
+    if len(paths) < 2:
+        raise ValueError(f"merging needs at least two files, got {len(paths)}")
+    datasets = [load_dataset(p) for p in paths]
+    first = datasets[0].attrs
+    for ds in datasets[1:]:
+        for key in ("schema_version", "physics", "protocol", "imu_layout", "sample_rate", "duration"):
+            if ds.attrs[key] != first[key]:
+                raise ValueError(f"{ds.path}: {key}={ds.attrs[key]!r}, {datasets[0].path} has {first[key]!r}")
+    hands = list(dict.fromkeys(ds.attrs["hand"] for ds in datasets))
+    sources = [{"path": str(ds.path), "hand": ds.attrs["hand"], "root_seed": int(ds.attrs["root_seed"]),
+                "n_trials": int(ds.attrs["n_trials"])} for ds in datasets]  # fmt: skip
+    stored = [(ds, t.index) for ds in datasets for t in ds]
+    skipped = [{**s, "source": str(ds.path)} for ds in datasets for s in ds.skipped]
+    out = pathlib.Path(out)
+    with atomic_path(out) as tmp, h5py.File(tmp, "w", libver=LIBVER) as f:
+        trials = f.create_group("trials")
+        for new, (ds, old) in enumerate(stored):
+            with h5py.File(ds.path, "r") as source:
+                source.copy(source["trials"][f"{old:05d}"], trials, name=f"{new:05d}")
+            trials[f"{new:05d}"].attrs["index"] = np.int64(new)
+        for new, entry in enumerate(skipped, start=len(stored)):
+            entry["index"] = new
+        root = {key: first[key] for key in ROOT_ATTRS if key not in ("hand", "root_seed", "n_trials", "skipped_trials")}
+        root.update(hand="+".join(hands), root_seed=np.int64(-1), n_trials=np.int64(len(stored) + len(skipped)),
+                    skipped_trials=json.dumps(_jsonable(skipped)), sources=json.dumps(sources))  # fmt: skip
+        for key, value in root.items():
+            f.attrs[key] = value
+    return out
