@@ -196,6 +196,7 @@ def check_determinism(env_id: str, seed: int, n_steps: int = 200, **options: Any
         for env in envs:
             env.close()
 
+
 # -- PettingZoo ----------------------------------------------------------------------------
 #: (substring of the warning message, why it is allowed) for :func:`check_pettingzoo_env`.
 ALLOWED_PETTINGZOO_WARNINGS: tuple[tuple[str, str], ...] = (

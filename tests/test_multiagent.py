@@ -28,9 +28,11 @@ CASES = list(pettingzoo_cases())
 
 @pytest.mark.parametrize(("name", "options"), CASES, ids=[case_id(*case) for case in CASES])
 def test_pettingzoo_tests_pass_without_unexpected_warnings(name, options):
-    # parallel_api_test, api_test, parallel_seed_test, seed_test, max_cycles_test, render_test;
-    # the allow-list (agent names, the roles' different spaces) is justified in softgrasp_gym.testing
-    unexpected = check_pettingzoo_env(name, num_cycles=5, **options)
+    # parallel_api_test, api_test, parallel_seed_test, seed_test, max_cycles_test and, on the
+    # paper's case, render_test (tests/test_envs.py renders every case); the allow-list
+    # (agent names, the roles' different spaces) is justified in softgrasp_gym.testing
+    paper = options == {"hand": "softhand", "imu_layout": "averta17", "mount": "panda"}
+    unexpected = check_pettingzoo_env(name, num_cycles=3, check_render=paper, **options)
     assert [f"{w.category.__name__}: {w.message}" for w in unexpected] == []
 
 

@@ -93,6 +93,19 @@ def hand_layouts():
     return [pytest.param(h, lay, id=f"{h}-{lay}") for h in HAND_NAMES for lay in LAYOUT_NAMES]
 
 
+def first_layout(hand: str) -> str:
+    """The first glove layout (in name order) that this hand carries."""
+    for layout in LAYOUT_NAMES:
+        try:
+            build_scene(hand, layout, FAR_OBJECT)
+        except ValueError as error:
+            if "layout" not in str(error):
+                raise
+        else:
+            return layout
+    raise AssertionError(f"hand {hand!r} carries none of the layouts {LAYOUT_NAMES}")
+
+
 def make_scene(hand: str, layout: str, **kwargs) -> Scene:
     try:
         return Scene(hand, layout, **kwargs)
@@ -282,7 +295,7 @@ def synergy_runs(hand: str, command: float) -> dict:
     placed per hand. Per-finger closure is the sum of the finger's flexion joint angles
     (abduction joints excluded) relative to rest, after 2.5 s at the command.
     """
-    layout = LAYOUT_NAMES[0]
+    layout = first_layout(hand)
     spec0, bp0 = build_scene(hand, layout, FAR_OBJECT)
     model0 = spec0.compile()
     blocked = _blocked_finger(bp0.hand)

@@ -61,8 +61,9 @@ def test_the_site_loads_lists_every_entry_and_sorts(site, driver):
     from selenium.webdriver.common.by import By
 
     directory, docs = site
+    pages = [f"{spec.stem}.html" for spec in (REPO / "leaderboards" / "specs").glob("*.yml")]  # one per spec
     assert sorted(p.name for p in directory.iterdir()) == sorted(
-        ["index.html", f"{TASK}.html", "leaderboard.css", "leaderboard.js", "leaderboard_schema.json"])
+        ["index.html", *pages, "leaderboard.css", "leaderboard.js", "leaderboard_schema.json"])
     driver.get((directory / "index.html").as_uri())
     driver.find_element(By.LINK_TEXT, TASK).click()
     assert driver.title == f"{TASK} leaderboard"

@@ -33,7 +33,6 @@ from softgrasp_gym.controllers.wrist import (
     WORKSPACE_LOW,
     move_wrist,
 )
-from softgrasp_gym.models.hands import make_hand
 from softgrasp_gym.models.mounts import ArmMount
 from softgrasp_gym.models.objects import OBJECTS
 from softgrasp_gym.models.scene import Manipulator, SceneBlueprint
@@ -61,25 +60,28 @@ HOME_PALM = np.array([0.28, 0.0, 0.28])  # m: the helper's palm centre while it 
 #: Default objects: the handles the protocol's grasp (top for the sphere, lateral for the
 #: cylinder) lifts on the arm (measured: the smooth sphere slips out during the lift).
 DEFAULT_OBJECTS = ("handle_sphere_rough", "handle_cylinder_rough", "handle_cylinder_smooth")
-#: Default failures, drawn uniformly: none (a success trial), a sagging motor, a load hung on
-#: after the hand-over, a pull by the other arm (a force on the object).
-DEFAULT_SCENARIOS = ("none", "weak_closure", "mass", "pull")
-#: Scenario ranges of this task, pinned here (ScenarioSpec's defaults may change). Failures
-#: start once the holder has carried the object up (2.5 s after lift-off): the motor sags to
-#: 10-30 % over 1.5-3 s from 2.5-3.5 s after lift-off, or the other arm pulls with 20-60 N
-#: from 2.5-4 s after it, or a 0.5-1 kg load hangs on (LOAD_DELAY).
+#: Default failures, drawn uniformly: none (a success trial), a sagging motor, a sagging motor
+#: while the other arm pulls the object sideways (the handles carry the paper's 200-700 g).
+DEFAULT_SCENARIOS = ("none", "weak_closure", "sag_pull")
+#: Scenario ranges of this task, pinned here (ScenarioSpec's defaults may change), measured on
+#: physics v1. Failures start once the holder has carried the object up (1.5 s after lift-off):
+#: the motor sags to 0.5-20 % over 1.5-3 s from 1.5-2.5 s after lift-off (the depths at which
+#: the rough sphere's top grasp and the cylinders' lateral grasps stop holding lie in it), the
+#: other arm pulls with up to 40 N from 1.5-4 s after lift-off, its grip a 2 kN/m spring (an
+#: arm's Cartesian impedance), or a 0.5-1 kg load hangs on (``mass``, LOAD_DELAY).
 DEFAULT_SCENARIO_SPEC = ScenarioSpec(
     tether_length=(0.02, 0.06),
     added_mass=(0.5, 1.0),
-    pull_delay=(2.5, 4.0),
-    pull_force=(20.0, 60.0),
+    pull_delay=(1.5, 4.0),
+    pull_force=(0.0, 40.0),
     pull_ramp=0.5,
     pull_angles=None,
-    weak_effort=(0.1, 0.3),
-    weak_delay=(2.5, 3.5),
+    pull_stiffness=2000.0,
+    weak_effort=(0.005, 0.2),
+    weak_delay=(1.5, 2.5),
     weak_ramp=(1.5, 3.0),
 )
-EPISODE_STEPS = 770  # 11 s at 70 Hz after the hand-over: the last sag ends by 6.5 s, + 1.5 s + 3 s
+EPISODE_STEPS = 770  # 11 s at 70 Hz after the hand-over: time for a slip, a regrasp and 3 s of holding
 HANDOVER_RISE = 0.02  # m of object rise in the hand that ends the holder's pre-roll
 PREROLL_TIME = 2.0  # s the scripted grasp gets to lift the object (it takes ~1.6 s)
 #: The holder's scripted grasp: SlipHold's quick closure, approaching at 0.1 m/s (on the arm,
@@ -91,11 +93,11 @@ MAX_DIVERGED_DRAWS = 10  # a draw whose pre-roll diverges is always redrawn, up 
 #: m the holder keeps lifting after the hand-over (the helper's palm, up, fits under the
 #: object 0.25 m above the table) ...
 CARRY_HEIGHT = 0.30
-CARRY_SPEED = 0.12  # m/s ... at this speed, then holds still
+CARRY_SPEED = 0.2  # m/s ... at this speed, then holds still
 GRIP_SPAN = 0.5  # holder grip action +-1: the force limit at 1.5x / 0.5x nominal
 MAX_TILT = 0.3  # rad, per world axis (x, y) from the hand-over orientation
 TILT_SPEED = 0.5  # rad/s at |tilt action| = 1
-LOAD_DELAY = (2.5, 4.0)  # s after the hand-over at which the ``mass`` load starts to hang
+LOAD_DELAY = (1.5, 3.0)  # s after the hand-over at which the ``mass`` load starts to hang
 LEFT_TABLE = -0.05  # m: an object this far below the table top has fallen off it
 REGRASP_HOLD = 3.0  # s the helper must have held the object at the end for a regrasp
 AWAY_WEIGHT = 0.5  # reward per step lost with the helper's palm AWAY_SCALE or more from home
@@ -172,15 +174,16 @@ class DualArmRecovery:
     friction, scenario), at most 3 draws (``info["draws"]``; a third failure hands over anyway,
     ``info["lifted_at_start"]`` False); a pre-roll that diverges is always redrawn
     (``RuntimeError`` after 10 in a row). After the hand-over the holder keeps lifting 30 cm at
-    12 cm/s (the helper's palm, up, fits under the object only 0.25 m above the table) and holds
-    still, while a failure develops (``scenario``): ``weak_closure`` (its motor sags to 10-30 %
-    over 1.5-3 s, from 2.5-3.5 s after lift-off), ``mass`` (a 0.5-1 kg load hung on 2.5-4 s
-    after the hand-over), ``pull`` (the other arm's pull, a force on the object: 20-60 N across
-    gravity, from 2.5-4 s after lift-off), or ``none``. The episode lasts 770 steps (11 s)
-    unless the object drops: the last sag ends about 6.5 s after lift-off, leaving 1.5 s for a
-    regrasp and 3 s of holding.
+    20 cm/s (the helper's palm, up, fits under the object only 0.25 m above the table) and holds
+    still, while a failure develops (``scenario``): ``weak_closure`` (its motor sags to 0.5-20 %
+    over 1.5-3 s, from 1.5-2.5 s after lift-off), ``sag_pull`` (the same sag while the other arm
+    pulls the object sideways with up to 40 N from 1.5-4 s after lift-off, its grip a 2 kN/m
+    spring), or ``none``; ``mass`` (a 0.5-1 kg load hung on 1.5-3 s after the hand-over) and
+    ``pull`` alone are available. The episode lasts 770 steps (11 s) unless the object drops:
+    time for a slip to develop, a regrasp and 3 s of holding.
 
-    Defaults (any ``gym.make`` option overrides them): ``mount="panda"``,
+    Defaults (any ``gym.make`` option overrides them): ``physics="v1"`` (the newest),
+    ``mount="panda"``,
     ``imu_layout="averta17"``, ``objects=DEFAULT_OBJECTS`` (the rough sphere, top grasp; the
     rough and smooth cylinders, lateral grasp: the handles the holder lifts; the smooth sphere
     slips out during the lift), handles' mass plus 200-700 g (``mass_range`` overrides it),
@@ -232,12 +235,17 @@ class DualArmRecovery:
     ``failed``, ``onset_time``, ``drop_time``, ``direction``).
 
     Version history:
-        v0: first release (MuJoCo 4.0, 70 Hz control, 7 substeps).
+        v0: first release, on physics v1 (``physics="v1"`` by default,
+            :mod:`softgrasp_gym.physics.versions`: the SoftHand's drive resists being
+            backdriven, the pads' friction rises with the sliding speed and is set from the
+            holder's contacts, 4 substeps without a noslip pass, the implicit integrator;
+            MuJoCo 4.0, 70 Hz control). ``physics="v0"`` runs the first physics.
     """
 
     reward_terms = ("hold", "drop", "away")
     team_reward_terms = ("hold", "drop", "away", "squeeze")
     option_defaults = {
+        "physics": "v1",
         "mount": "panda",
         "imu_layout": "averta17",
         "objects": DEFAULT_OBJECTS,
@@ -247,7 +255,7 @@ class DualArmRecovery:
 
     def __init__(self, options: TaskOptions) -> None:
         self.options = options
-        hand = make_hand(options.hand)
+        hand = options.hand_builder()
         mounts = {HOLDER: options.mount, HELPER: options.mount}
         if isinstance(options.mount, ArmMount):  # the arms stand on either side of the table
             mounts = {HOLDER: _placed(options.mount, HOLDER_MOUNT), HELPER: _placed(options.mount, HELPER_MOUNT)}
@@ -339,6 +347,7 @@ class DualArmRecovery:
         home = (HOME_PALM - _rotation(PALM_UP) @ self.palm_offset, PALM_UP)
         self.sim.reset(rng, [ObjectPlacement(object_name, mass, friction, yaw=yaw)], {HOLDER: wrist, HELPER: home})
         scenario.setup(self.sim)  # on the holder's grasp (DualArmSimulation)
+        self.sim.perturbations.extend(options.physics.perturbations())  # the holder's contact model
         if options.slip_vibration is not False:
             spec = None if options.slip_vibration is True else options.slip_vibration
             vibration = SlipVibration(spec, randomize=True)
