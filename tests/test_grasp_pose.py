@@ -140,6 +140,17 @@ def test_only_the_first_action_counts_and_bad_ones_are_refused():
     env.close()
 
 
+@pytest.mark.parametrize(("hand", "layout", "render"), [("choi4", "arapi13", True), ("softhand", "arapi16", False)])
+def test_the_task_passes_the_env_checkers_and_is_deterministic(hand, layout, render):
+    """Gymnasium's and SB3's checkers (the paper's gripper and the SoftHand as the second option),
+    and two envs of one seed bit-identical (grid, IMU, rewards, infos)."""
+    from softgrasp_gym.testing import check_determinism, check_registered_env
+
+    unexpected = check_registered_env("softgrasp/GraspPose-v0", check_render=render, hand=hand, imu_layout=layout)
+    assert [f"{w.category.__name__}: {w.message}" for w in unexpected] == []
+    check_determinism("softgrasp/GraspPose-v0", seed=7, n_steps=40, hand=hand, imu_layout=layout)
+
+
 def test_wrappers():
     env = MultiDiscreteGraspPose(gym.make("softgrasp/GraspPose-v0", objects="gp_egg_smooth", imu_noise=False))
     assert env.action(np.array([2, 3])) == 11
