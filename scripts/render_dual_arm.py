@@ -1,6 +1,6 @@
 """A picture of DualArmRecovery-v0 mid-regrasp: both arms, the helper's palm under the object.
 
-    MUJOCO_GL=egl python scripts/render_dual_arm.py --out docs/dual_arm_regrasp.png [--seed 0] [--start 3.5] [--policy scripted_oracle]
+    MUJOCO_GL=egl python scripts/render_dual_arm.py --out docs/dual_arm/regrasp.png [--seed 0] [--start 3.5] [--policy scripted_oracle]
 
 Plays one weak-closure episode of the scripted regrasp and renders, with MuJoCo's renderer
 (as ``softgrasp render`` does), a 640 x 480 view from beside the table 0.4 s after the helper
