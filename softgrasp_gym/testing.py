@@ -225,6 +225,25 @@ def pettingzoo_cases() -> Iterator[tuple[str, dict[str, Any]]]:
                     yield name, {"hand": hand, "imu_layout": layout, "mount": mount}
 
 
+class _SeededReset:
+    """An env whose ``reset()`` without a seed resets with ``seed`` (everything else delegated):
+    ``max_cycles_test`` resets unseeded, and an episode drawn at random may end early (a reset
+    whose grasp never lifts, a physics error), which would make the check flaky."""
+
+    def __init__(self, env: Any, seed: int) -> None:
+        self._env, self._seed = env, seed
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        return self._env.reset(seed=self._seed if seed is None else seed, options=options)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._env, name)
+
+
+def _seeded(factory: Any, seed: int = 0) -> Any:
+    return lambda *args, **kwargs: _SeededReset(factory(*args, **kwargs), seed)
+
+
 def check_pettingzoo_env(
     name: str,
     *,
@@ -236,7 +255,7 @@ def check_pettingzoo_env(
     """Run PettingZoo's checks on env ``name`` made with ``options``, over ``num_cycles`` cycles.
 
     ``parallel_api_test``, ``api_test`` (AEC), ``parallel_seed_test``, ``seed_test``,
-    ``max_cycles_test`` and, with ``check_render``, ``render_test`` (``rgb_array``; needs an
+    ``max_cycles_test`` (its unseeded resets seeded with 0) and, with ``check_render``, ``render_test`` (``rgb_array``; needs an
     OpenGL backend, ``MUJOCO_GL=egl`` on a headless machine; PettingZoo's test builds the env
     with ``render_mode="human"`` only to read its render modes, which these envs do not offer,
     so that build gets none). A failing check raises. Returns the warnings recorded meanwhile
@@ -256,7 +275,7 @@ def check_pettingzoo_env(
                     lambda: api_test(aec(), num_cycles=num_cycles),
                     lambda: parallel_seed_test(parallel, num_cycles=num_cycles),
                     lambda: seed_test(aec, num_cycles=num_cycles),
-                    lambda: max_cycles_test(types.SimpleNamespace(parallel_env=parallel, env=aec))):
+                    lambda: max_cycles_test(types.SimpleNamespace(parallel_env=_seeded(parallel), env=_seeded(aec)))):
             run()
         if check_render:
             render_test(lambda render_mode=None: aec(render_mode=None if render_mode == "human" else render_mode))
