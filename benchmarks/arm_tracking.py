@@ -14,6 +14,8 @@ the arm (episodes of 700 steps, over all eigen-objects); reported: physics error
 largest joint-limit violation (rad), the largest joint torque as a fraction of its limit.
 
     python benchmarks/arm_tracking.py [--soak 10000] [--out benchmarks/results/arm_tracking.json]
+
+The JSON records the commit it ran at (make it from a clean committed tree).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.controllers import ScriptedGrasp
 from softgrasp_gym.controllers.wrist import MAX_WRIST_SPEED
 from softgrasp_gym.io import atomic_write_text
+from softgrasp_gym.leaderboard import git_commit
 from softgrasp_gym.models.arms import PandaSpec
 from softgrasp_gym.models.mounts import ArmMount
 from softgrasp_gym.sim.ik import pose_error
@@ -128,7 +131,7 @@ def main() -> None:
     parser.add_argument("--soak", type=int, default=10_000)
     parser.add_argument("--out", default=None, help="also write the figures as JSON here")
     args = parser.parse_args()
-    results = {"tracking": {}, "scripted_grasps": {}, "soak": None}
+    results = {"commit": git_commit(), "tracking": {}, "scripted_grasps": {}, "soak": None}
     print(f"lines at {SPEED} m/s for {LINE_TIME} s along +-x, +-y, +-z from {START.tolist()} (palm down)")
     print(f"{'control':<38} {'max mm':>7} {'max deg':>8} {'steady mm':>10} {'steady deg':>11}")
     for name, mount in MODES.items():
