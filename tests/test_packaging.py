@@ -7,7 +7,7 @@ import subprocess
 import sys
 import zipfile
 
-from softgrasp_gym.predictor.pretrained import PRETRAINED
+from softgrasp_gym.predictor.pretrained import GRASP_POSE_PRETRAINED, PRETRAINED
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -35,7 +35,7 @@ def test_wheel_has_one_top_level_name(tmp_path):
     assert "softgrasp_gym/leaderboard_schema.json" in names  # the results JSON Schema
     assert "softgrasp_gym/controllers/data/adaptations.npz" in names  # the covariation reaction's recordings
     assert {"softgrasp_gym/leaderboard_assets/leaderboard.js", "softgrasp_gym/leaderboard_assets/leaderboard.css"} <= set(names)
-    for name in PRETRAINED:
+    for name in (*PRETRAINED, *GRASP_POSE_PRETRAINED):
         for part in ("model.safetensors", "model.safetensors.sha256", "config.json"):
             assert f"softgrasp_gym/predictor/weights/{name}/{part}" in names
     assert not [n for n in names if ".tmp-" in n]

@@ -39,8 +39,12 @@ PRETRAINED_SHA256: dict[str, str] = {
 
 #: Shipped grasp-pose networks (Choi et al. 2018's 3-D CNN), under ``weights/<name>/``, loaded by
 #: :func:`softgrasp_gym.predictor.voxnet.load_pretrained`: name -> what it is, name -> sha256.
-GRASP_POSE_PRETRAINED: dict[str, str] = {}
-GRASP_POSE_SHA256: dict[str, str] = {}
+GRASP_POSE_PRETRAINED: dict[str, str] = {
+    "choi4-3dcnn": "choi4 gripper, GraspPose-v0 labels: Choi 2018 3-D CNN, 6 directions + 4 wrist angles from a 32^3 grid",
+}
+GRASP_POSE_SHA256: dict[str, str] = {
+    "choi4-3dcnn": "4c707db532802195515e978e553a5614c2b4069b0ef846e9b98bb82cfeadec4e",
+}
 
 
 def pretrained_dir(name: str) -> pathlib.Path:

@@ -177,7 +177,7 @@ def load(directory: str | os.PathLike, sha256: str | None = None) -> tuple[nn.Mo
     return model.eval(), config
 
 
-def load_pretrained(name: str = "choi-3dcnn") -> tuple[nn.Module, dict[str, Any]]:
+def load_pretrained(name: str = "choi4-3dcnn") -> tuple[nn.Module, dict[str, Any]]:
     """The shipped grasp-pose network ``name`` (:data:`~softgrasp_gym.predictor.pretrained.GRASP_POSE_PRETRAINED`)."""
     import importlib.resources
 
