@@ -42,9 +42,13 @@ cp "$DATA/fcn/config.json" "$OUT/fcn_config.json"
 sg evaluate --data "$DATA/test.h5" --train-data "$DATA/train.h5" --cnn "$DATA/choi-3dcnn" --fcn "$DATA/fcn" \
   --out "$OUT/evaluation" --seed 0
 sg success --cnn "$DATA/choi-3dcnn" --tries 10 --seed 2 --out "$OUT/success.json" --no-progress
+stage "prior"
+nice -n 10 "$PY" scripts/grasp_pose_prior.py --data "$DATA/test.h5" --train-data "$DATA/train.h5" --cnn "$DATA/choi-3dcnn" \
+  --fcn "$DATA/fcn" --tries 10 --seed 2 --out "$OUT/prior.json" > "$OUT/prior.txt"
 stage "panda"
 nice -n 10 "$PY" scripts/grasp_pose_panda.py --labels "$DATA/train.h5" --out "$OUT/panda.json" > "$OUT/panda.txt"
 stage "depth benchmark"
 MUJOCO_GL=${MUJOCO_GL:-egl} nice -n 10 "$PY" scripts/depth_benchmark.py --out "$OUT/depth_benchmark.json"
 stage "done"
 git rev-parse HEAD > "$OUT/COMMIT"
+"$PY" scripts/grasp_pose_results.py --docs "$OUT"
