@@ -1,10 +1,11 @@
 """Shipped checkers: run Gymnasium's and SB3's env checkers and a determinism check over the
 registry (every task x every hand x every IMU layout the hand supports).
 
-    from softgrasp_gym.testing import registry_cases, check_registered_env, check_determinism
+    from softgrasp_gym.testing import behaviour_cases, registry_cases, check_registered_env, check_determinism
 
     for env_id, options in registry_cases():
         assert check_registered_env(env_id, **options) == []
+    for env_id, options in behaviour_cases():  # every hand floating, the SoftHand on every arm
         check_determinism(env_id, seed=0, **options)
 
 The PettingZoo envs (:data:`softgrasp_gym.multiagent.ENVS`) have their counterparts: every
@@ -90,6 +91,21 @@ def registry_cases() -> Iterator[tuple[str, dict[str, Any]]]:
             for layout in hand_layouts(hand):
                 for mount in mounts():
                     yield env_id, {"hand": hand, "imu_layout": layout, "mount": mount}
+
+
+#: the hand that :func:`behaviour_cases` mounts on every arm (the papers' hand)
+ARM_CASE_HAND = "softhand"
+
+
+def behaviour_cases() -> Iterator[tuple[str, dict[str, Any]]]:
+    """A smaller cover of :func:`registry_cases` for the costly behaviour checks (determinism,
+    clones, divergence, reward sums, vector envs): every task x hand in its first IMU layout on
+    the floating wrist, and every task x arm with the SoftHand. The other layouts change only
+    which sites the glove reads (the checkers and observation tests still run every case)."""
+    for env_id, options in registry_cases():
+        first_layout = options["imu_layout"] == hand_layouts(options["hand"])[0]
+        if first_layout and (options["mount"] == "floating" or options["hand"] == ARM_CASE_HAND):
+            yield env_id, options
 
 
 def case_id(env_id: str, options: Mapping[str, Any]) -> str:

@@ -1,7 +1,11 @@
-"""Env contract tests, run over the whole registry (every task x hand x IMU layout).
+"""Env contract tests, run over the whole registry (every task x hand x IMU layout x mount).
 
-Parameterised by :func:`softgrasp_gym.testing.registry_cases`, so a task or hand registered
-later is covered without touching this file.
+Parameterised by :func:`softgrasp_gym.testing.registry_cases` (``@cases``: checkers, spaces,
+observations, rendering) and, for the costly behaviour checks (determinism, clones, bad and
+clipped actions, divergence, reward sums, vector envs), by its smaller cover
+:func:`softgrasp_gym.testing.behaviour_cases` (``@behaviour``: every hand on the floating
+wrist, the SoftHand on every arm), so a task or hand registered later is covered without
+touching this file.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from softgrasp_gym.models.hands import HANDS  # noqa: E402
 from softgrasp_gym.sensors.imu import LAYOUTS  # noqa: E402
 from softgrasp_gym.testing import (  # noqa: E402
     assert_bit_identical,
+    behaviour_cases,
     case_id,
     check_determinism,
     check_registered_env,
@@ -36,6 +41,9 @@ from softgrasp_gym.testing import (  # noqa: E402
 CASES = list(registry_cases())
 IDS = [case_id(*case) for case in CASES]
 cases = pytest.mark.parametrize(("env_id", "options"), CASES, ids=IDS)
+BEHAVIOUR_CASES = list(behaviour_cases())
+behaviour = pytest.mark.parametrize(("env_id", "options"), BEHAVIOUR_CASES,
+                                    ids=[case_id(*case) for case in BEHAVIOUR_CASES])
 
 
 def make(env_id, options, **extra):
@@ -62,6 +70,12 @@ def sim_snapshot(env) -> dict:
 
 
 # -- registry ---------------------------------------------------------------------------
+def test_behaviour_cases_cover_every_task_hand_and_mount():
+    assert {(e, o["hand"]) for e, o in BEHAVIOUR_CASES} == {(e, o["hand"]) for e, o in CASES}
+    assert {(e, o["mount"]) for e, o in BEHAVIOUR_CASES} == {(e, o["mount"]) for e, o in CASES}
+    assert len(BEHAVIOUR_CASES) < len(CASES)
+
+
 def test_registry_cases_cover_every_task_hand_and_layout():
     assert {env_id for env_id, _ in CASES} == set(task_ids())
     assert {o["hand"] for _, o in CASES} == set(HANDS)
@@ -89,12 +103,12 @@ def test_check_registered_env_reports_warnings_outside_the_allow_list():
 
 
 # -- determinism, pickling --------------------------------------------------------------
-@cases
+@behaviour
 def test_same_seed_is_bit_identical(env_id, options):
     check_determinism(env_id, seed=7, n_steps=200, **options)
 
 
-@cases
+@behaviour
 def test_different_seeds_differ(env_id, options):
     a = list(rollout(make(env_id, options), seed=1, n_steps=5))
     b = list(rollout(make(env_id, options), seed=2, n_steps=5))
@@ -103,7 +117,7 @@ def test_different_seeds_differ(env_id, options):
         assert_bit_identical(a, b)
 
 
-@cases
+@behaviour
 @pytest.mark.parametrize("clone", ["pickle", "deepcopy"])
 def test_clone_continues_bit_identically(env_id, options, clone):
     env = make(env_id, options).unwrapped
@@ -159,7 +173,7 @@ def _bad_and_good(space, index: int) -> tuple[object, str, object]:
     return (*bad_action(BAD_ACTIONS[index], space.shape[0]), np.full(space.shape, 0.3, dtype=np.float32))
 
 
-@cases
+@behaviour
 @pytest.mark.parametrize("index", range(len(BAD_ACTIONS)), ids=[f"{a}|{b}" for a, b in zip(BAD_ACTIONS, BAD_DISCRETE_ACTIONS)])
 def test_invalid_action_raises_and_steps_nothing(env_id, options, index):
     env, twin = make(env_id, options), make(env_id, options)
@@ -174,7 +188,7 @@ def test_invalid_action_raises_and_steps_nothing(env_id, options, index):
     assert_bit_identical(env.step(good), twin.step(good), "step after a rejected action")
 
 
-@cases
+@behaviour
 def test_out_of_range_actions_are_clipped(env_id, options):
     wild, tame = make(env_id, options), make(env_id, options)
     wild.reset(seed=6), tame.reset(seed=6)
@@ -234,7 +248,7 @@ def _nan_qpos(data):
     data.qpos[:] = np.nan
 
 
-@cases
+@behaviour
 @pytest.mark.parametrize("blow_up", [_blow_up_qvel, _nan_qpos], ids=["qvel", "qpos_nan"])
 def test_divergence_truncates_and_next_reset_is_clean(
     env_id, options, blow_up, tmp_path, monkeypatch
@@ -261,7 +275,7 @@ def test_divergence_truncates_and_next_reset_is_clean(
 
 
 # -- rewards and observations -----------------------------------------------------------
-@cases
+@behaviour
 def test_reward_is_exactly_the_sum_of_its_terms(env_id, options):
     env = make(env_id, options)
     n = 0
@@ -304,7 +318,7 @@ def test_observations_are_finite_and_in_space(env_id, options, extra):
 
 
 # -- vector envs ------------------------------------------------------------------------
-@cases
+@behaviour
 @pytest.mark.parametrize("mode", ["sync", "async"])
 def test_gymnasium_vector_env_steps(env_id, options, mode):
     envs = gym.make_vec(env_id, num_envs=2, vectorization_mode=mode, **options)
@@ -320,7 +334,7 @@ def test_gymnasium_vector_env_steps(env_id, options, mode):
         envs.close()
 
 
-@cases
+@behaviour
 def test_sb3_subproc_vec_env_steps(env_id, options):
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_util import make_vec_env
