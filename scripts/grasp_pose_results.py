@@ -113,12 +113,13 @@ def main() -> None:
         out += ["", "## Depth backends (`depth_benchmark.json`)", "",
                 f"{d['objects']} objects x {d['repeats']} repeats; 1-min load average {d['load_average_start'][0]:.2f} at the start, "
                 f"{d['load_average_end'][0]:.2f} at the end (CPU times on the shared 2-core machine).", "",
-                "| resolution | ray cast ms/view | GL ms/view | same hit/miss | depth diff median / p99 / max (mm) | voxel IoU mean / min |",
+                "| resolution | ray cast ms/view | GL ms/view | same hit/miss | depth diff median / p99 / p99.9 / max (mm) | voxel IoU mean / min |",
                 "|---|---|---|---|---|---|"]  # fmt: skip
         for res, r in d["resolutions"].items():
             dd, iou = r["depth_difference_mm"], r["voxel_iou"]
+            diffs = " / ".join(f"{dd[k]:.2g}" for k in ("median", "p99", "p99.9", "max"))
             out.append(f"| {res} | {r['ms_per_view']['raycast']} | {r['ms_per_view']['gl']} | {r['same_hit_or_miss']} | "
-                       f"{dd['median']} / {dd['p99']} / {dd['max']} | {iou['mean']} / {iou['min']} |")  # fmt: skip
+                       f"{diffs} | {iou['mean']} / {iou['min']} |")  # fmt: skip
     atomic_write_text(docs / "RESULTS.md", "\n".join(out) + "\n")
     print(f"wrote {docs / 'RESULTS.md'}")
 

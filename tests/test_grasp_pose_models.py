@@ -136,3 +136,37 @@ def test_bad_command_lines_exit_2_and_write_nothing(argv, tmp_path, monkeypatch,
     err = capsys.readouterr().err
     assert "error:" in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+# -- the shipped 3-D CNN -------------------------------------------------------------------------
+def test_the_shipped_cnn_loads_checked_and_is_the_evaluated_one(tmp_path):
+    import importlib.resources
+    import pathlib
+
+    from softgrasp_gym.predictor import pretrained
+
+    assert set(pretrained.GRASP_POSE_PRETRAINED) == set(pretrained.GRASP_POSE_SHA256) == {"choi4-3dcnn"}
+    root = pathlib.Path(str(importlib.resources.files("softgrasp_gym.predictor") / "weights" / "choi4-3dcnn"))
+    assert _sha256((root / WEIGHTS).read_bytes()) == pretrained.GRASP_POSE_SHA256["choi4-3dcnn"]
+    model, config = voxnet.load_pretrained()
+    assert isinstance(model, voxnet.GraspPoseCNN) and not model.training
+    assert config["arch"] == "choi-3dcnn" and config["hparams"] == {"channels": 32, "stride": 2, "hidden": 128}
+    assert config["dataset"]["split"] == "train" and config["dataset"]["hand"] == "choi4"
+    p = voxnet.probabilities(model, grids(3))
+    assert p.shape == (3, 10) and bool(((p >= 0) & (p <= 1)).all())
+    # the figures in docs/grasp_pose/ were measured with these very weights
+    docs = pathlib.Path(__file__).parents[1] / "docs" / "grasp_pose"
+    evaluation = json.loads((docs / "evaluation" / "evaluation.json").read_text())
+    assert evaluation["cnn"]["weights_sha256"] == pretrained.GRASP_POSE_SHA256["choi4-3dcnn"]
+    assert json.loads((docs / "success.json").read_text())["cnn"]["weights_sha256"] == pretrained.GRASP_POSE_SHA256["choi4-3dcnn"]
+    card = root.parent / "MODEL_CARD.md"
+    assert "choi4-3dcnn" in card.read_text()
+    # a copy under the shipped name with altered weights and a regenerated .sha256 is refused
+    copy = tmp_path / "choi4-3dcnn"
+    shutil.copytree(root, copy)
+    torch.manual_seed(0)
+    voxnet.save(voxnet.GraspPoseCNN(), None, copy)
+    with pytest.raises(ValueError, match="recorded in softgrasp_gym.predictor.pretrained"):
+        voxnet.load(copy)
+    with pytest.raises(ValueError, match="unknown pretrained grasp-pose network"):
+        voxnet.load_pretrained("choi-nope")
