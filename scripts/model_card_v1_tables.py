@@ -1,0 +1,76 @@
+"""Print the model card's physics v1 GRU tables, with 95 % Wilson intervals, from the committed
+evaluations (docs/predictors/v1/softhand-averta17-v1-gruD/, written by scripts/predictors_v1.sh),
+beside the v0 GRUs' (docs/predictors/softhand-averta17-gruD/) and the paper's figures.
+
+Run from the repository root: python scripts/model_card_v1_tables.py
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+from softgrasp_gym.datasets.checks import wilson
+
+EVAL = pathlib.Path("docs/predictors")
+PAPER = {1: 87.0, 2: 84.0, 3: 76.0}
+
+
+def _load(path: pathlib.Path) -> dict:
+    return json.loads((path / "evaluation.json").read_text())
+
+
+def _ci(pct: float | None, n: int) -> str:
+    """``pct`` of ``n`` with its Wilson interval (the count is recovered from the percentage)."""
+    if pct is None or n == 0:
+        return "n/a"
+    k = round(pct * n / 100.0)
+    lo, hi = wilson(k, n)
+    return f"{pct:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}] ({k}/{n})"
+
+
+def _s(v: float | None) -> str:
+    return "n/a" if v is None else f"{v:.2f} s"
+
+
+def main() -> None:
+    v1 = {d: _load(EVAL / "v1" / f"softhand-averta17-v1-gru{d}") for d in (1, 2, 3)}
+    v0 = {d: _load(EVAL / f"softhand-averta17-gru{d}") for d in (1, 2, 3)}
+    row = lambda label, fn: print(f"| {label} | " + " | ".join(fn(v1[d], d) for d in (1, 2, 3)) + " |")  # noqa: E731
+
+    print("| averta17 GRU, physics v1 (test: 360 trials, root seed 12) | Delta 1 s | Delta 2 s | Delta 3 s |")
+    print("|---|---|---|---|")
+    row("test segments (lead)", lambda r, d: str(r["n_items"]))
+    row("3-class test accuracy, 95 % interval", lambda r, d: _ci(r["sequence"]["accuracy_pct"], r["n_items"]))
+    row("... v0 GRU on its v0 test file (103 segments)", lambda r, d: f"{v0[d]['sequence']['accuracy_pct']:.1f}%")
+    row("... paper (Averta 2021)", lambda r, d: f"{PAPER[d]:.0f}%")
+    row("majority-class rate", lambda r, d: _ci(100.0 * max(map(sum, r["sequence"]["confusion"])) / r["n_items"], r["n_items"]))
+    for i, name in enumerate(v1[1]["classes"]):
+        row(f"... {name} row correct", lambda r, d, i=i: _ci(
+            r["sequence"]["per_class_accuracy_pct"][name], sum(r["sequence"]["confusion"][i])))
+    row("confusion (rows true success / central / lateral)", lambda r, d: str(r["sequence"]["confusion"]))
+    o = lambda r: r["online"]  # noqa: E731
+    row("online: streaming / windowed agreement", lambda r, d: _ci(o(r)["streaming_agreement_pct"], o(r)["n_decisions"]))
+    row("online: failures triggered before the drop", lambda r, d: _ci(o(r)["failures_triggered_before_drop_pct"], o(r)["n_failures"]))
+    row("online: ... with the right class", lambda r, d: _ci(o(r)["failures_triggered_right_class_pct"], o(r)["n_failures"]))
+    row("online: mean (median) trigger lead", lambda r, d: f"{_s(o(r)['mean_trigger_lead_s'])} ({_s(o(r)['median_trigger_lead_s'])})")
+    row("online: false triggers on successes (target <= 10 %)", lambda r, d: _ci(o(r)["successes_false_trigger_pct"], o(r)["n_successes"]))
+    row("... v0 GRU (v0 test file)", lambda r, d: f"{v0[d]['online']['successes_false_trigger_pct']:.1f}%")
+    row("online: phase of the successes' false triggers", lambda r, d: ", ".join(
+        f"{k} {v}" for k, v in sorted(o(r)["successes_false_trigger_phase"].items())) or "none")
+    row("online trial accuracy (paper about 78 %)", lambda r, d: _ci(o(r)["online_trial_accuracy_pct"], o(r)["n_trials"]))
+    print()
+    print("| online trigger rule (same 5 Hz decisions) | Delta | false triggers on successes | failures triggered "
+          "before the drop | ... right class | mean lead | online trial accuracy |")
+    print("|---|---|---|---|---|---|---|")
+    for name in v1[1]["online"]["trigger_rules"]:
+        for d in (1, 2, 3):
+            r = v1[d]["online"]["trigger_rules"][name]
+            print(f"| {name} | {d} s | {_ci(r['successes_false_trigger_pct'], r['n_successes'])} "
+                  f"| {_ci(r['failures_triggered_before_drop_pct'], r['n_failures'])} "
+                  f"| {_ci(r['failures_triggered_right_class_pct'], r['n_failures'])} | {_s(r['mean_trigger_lead_s'])} "
+                  f"| {_ci(r['online_trial_accuracy_pct'], r['n_failures'] + r['n_successes'])} |")
+
+
+if __name__ == "__main__":
+    main()
