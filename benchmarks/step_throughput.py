@@ -7,7 +7,8 @@ open above the object (no contact), and ``grasp``, the scripted lateral grasp of
 cylinder (approach, close, lift, hold). The same physics is then replayed with bare
 ``mujoco.mj_step(model, data, nstep)`` from the same initial state, with the recorded
 actuator, mocap, friction and applied-force inputs, so both runs integrate the same
-trajectory with the same contacts. The Panda-like arm (``mount="panda"``) is timed on the
+trajectory with the same contacts. Each hand wears its first glove layout (the SoftHand and
+the RBO hand ``arapi16``, choi4 ``arapi13``). The Panda-like arm (``mount="panda"``) is timed on the
 grasp beside the floating wrist. Repeats are interleaved (every variant once per round),
 so that a shared machine's load hits all alike; rates are medians over rounds, from
 wall-clock time and from the process's CPU time (``time.process_time``, which a busy
@@ -29,6 +30,7 @@ import numpy as np
 import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.controllers import ScriptedGrasp
 from softgrasp_gym.models.hands import HANDS
+from softgrasp_gym.testing import hand_layouts
 
 OBJECT = "cylinder_rough"
 GRASP = "lateral"
@@ -36,8 +38,8 @@ VERSIONS = ("v0", "v1")
 
 
 def make(version: str, hand: str, mount: str = "floating") -> gym.Env:
-    return gym.make(f"softgrasp/GraspLift-{version}", hand=hand, mount=mount, objects=OBJECT, grasp=GRASP,
-                    max_episode_steps=None)  # fmt: skip
+    return gym.make(f"softgrasp/GraspLift-{version}", hand=hand, imu_layout=hand_layouts(hand)[0], mount=mount,
+                    objects=OBJECT, grasp=GRASP, max_episode_steps=None)  # fmt: skip
 
 
 class Rollout:
