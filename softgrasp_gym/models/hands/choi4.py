@@ -42,7 +42,14 @@ import mujoco
 import numpy as np
 
 from softgrasp_gym.models.hands.base import HandBlueprint, add_palm, require_radians
-from softgrasp_gym.models.hands.rbo import HAND_CONAFFINITY, HAND_CONTYPE, ChainSpec, _mat_to_quat
+from softgrasp_gym.models.hands.continuum import (
+    HAND_CONAFFINITY,
+    HAND_CONTYPE,
+    ChainSpec,
+    PneuFlexBeam,
+    add_chain,
+    add_pressure_motor,
+)
 from softgrasp_gym.models.hands.softhand import approach_offsets
 
 FINGERS = ("opposing", "left", "middle", "right")
@@ -59,7 +66,7 @@ def _finger(x: float, y: float, curl_x: float) -> ChainSpec:
 
 
 @dataclasses.dataclass(frozen=True)
-class Choi4HandSpec:
+class Choi4HandSpec(PneuFlexBeam):
     """Every physical parameter of the four-finger soft gripper.
 
     Lengths in m, masses in kg, modulus in Pa, pressures in kPa, times in s. Finger ``base``
@@ -99,38 +106,15 @@ class Choi4HandSpec:
     pad_friction: tuple[float, float, float] = (1.0, 0.01, 0.0005)
 
     def __post_init__(self) -> None:
-        if self.n_segments < 6:
-            raise ValueError(f"n_segments={self.n_segments} must be >= 6 for a continuum finger")
+        self.check_beam(extra_positive=("piston_area", "slide_stroke", "slide_damping"))
         names = [name for name, _ in self.fingers]
         if sorted(names) != sorted(FINGERS):
             raise ValueError(f"fingers must be exactly {FINGERS}, got {tuple(names)}")
-        for field in ("silicone_modulus", "max_pressure", "chamber_area", "chamber_arm", "piston_area",
-                      "slide_stroke", "slide_damping"):  # fmt: skip
-            if not getattr(self, field) > 0:
-                raise ValueError(f"{field}={getattr(self, field)} must be positive")
-        if len(self.imu_fractions) != 3 or not all(0 <= f < 1 for f in self.imu_fractions):
-            raise ValueError(f"imu_fractions={self.imu_fractions} must be 3 values in [0, 1)")
-        if self.limit_margin <= 1.0:
-            raise ValueError(f"limit_margin={self.limit_margin} must exceed 1 (free bending fits)")
-
-    @property
-    def bending_stiffness(self) -> float:
-        """E I of a finger (N m^2)."""
-        return self.silicone_modulus * self.section_width * self.section_height**3 / 12.0
-
-    @property
-    def moment_per_kpa(self) -> float:
-        """Bending moment per kPa, A d * 1000 (N m / kPa)."""
-        return self.chamber_area * self.chamber_arm * 1.0e3
 
     @property
     def slide_spring(self) -> float:
         """Return spring (N/m) that balances the piston at the full stroke."""
         return self.piston_area * self.max_pressure * 1.0e3 / self.slide_stroke
-
-    def segment_stiffness(self, chain: ChainSpec) -> float:
-        """k = E I / l of one joint (N m / rad)."""
-        return self.bending_stiffness / (chain.length / self.n_segments)
 
     def free_bend(self, chain: ChainSpec) -> float:
         """Per-joint bending (rad) of a free finger at maximum pressure, no gravity."""
@@ -192,22 +176,20 @@ class Choi4Hand:
             chain = fingers[name]
             parent = carriage if name == "opposing" else palm
             base = np.asarray(chain.base) + (0.0 if name == "opposing" else [0.0, 0.0, -hz])
-            weight = ENCODER_WEIGHT[name] / ((s.rest_curl + s.free_bend(chain)) * s.n_segments)  # 1 when free
-            geoms, sites, names = self._add_chain(parent, name, chain, base, pressure, encoder, weight)
+            bend = s.free_bend(chain)
+            weight = ENCODER_WEIGHT[name] / ((s.rest_curl + bend) * s.n_segments)  # 1 when free
+
+            def wrap(joint: str, weight=weight) -> None:
+                pressure.wrap_joint(joint, s.moment_per_kpa)
+                encoder.wrap_joint(joint, weight)
+
+            geoms, sites, names = add_chain(parent, name, chain, base, s, radius=s.radius, free_bend=bend,
+                                            rest_curl=s.rest_curl, wrap=wrap)  # fmt: skip
             closed_length += ENCODER_WEIGHT[name]
             finger_geoms[name], imu[name] = tuple(geoms), sites
             joints.extend(names)
 
-        actuator = model_spec.add_actuator(name="pressure", trntype=mujoco.mjtTrn.mjTRN_TENDON, target="pressure_volume")
-        actuator.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
-        actuator.dynprm[0] = s.inflation_timeconst
-        actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-        actuator.gainprm[0] = s.max_pressure
-        actuator.biastype = mujoco.mjtBias.mjBIAS_NONE
-        actuator.ctrllimited = True
-        actuator.ctrlrange = [0.0, 1.0]
-        actuator.forcelimited = True
-        actuator.forcerange = [0.0, s.max_pressure]
+        add_pressure_motor(model_spec, "pressure", "pressure_volume", s)
 
         return HandBlueprint(
             name=self.name,
@@ -222,55 +204,3 @@ class Choi4Hand:
             approach_offsets=approach_offsets(np.array([s.grasp_centre_x, 0.0, -hz])),
             joint_names=tuple(joints),
         )
-
-    def _add_chain(self, parent, name, chain, base, pressure, encoder, weight):
-        """One continuum finger under ``parent`` (see the RBO-like hand for the model), wrapped
-        by the pressure tendon and, with ``weight`` per joint, by the closure encoder."""
-        s = self.spec
-        n = s.n_segments
-        seg = chain.length / n
-        stiffness = s.segment_stiffness(chain)
-        bend = s.free_bend(chain)
-        sites_at: dict[int, list[float]] = {}
-        for fraction in s.imu_fractions:
-            k = min(int(fraction * n), n - 1)
-            sites_at.setdefault(k, []).append(fraction * chain.length - k * seg)
-        geoms, sites, joints = [], [], []
-        for k in range(n):
-            if k == 0:
-                body = parent.add_body(name=f"{name}_seg0", pos=list(base), quat=_mat_to_quat(chain.frame()))
-            else:
-                body = parent.add_body(name=f"{name}_seg{k}", pos=[seg, 0.0, 0.0])
-            joint = f"{name}_bend{k}"
-            body.add_joint(
-                name=joint,
-                type=mujoco.mjtJoint.mjJNT_HINGE,
-                axis=[0.0, 1.0, 0.0],
-                range=[-s.hyperextension, s.rest_curl + s.limit_margin * bend],
-                stiffness=[stiffness, 0.0, 0.0],
-                springref=s.rest_curl,
-                damping=stiffness * s.damping_time,
-                armature=s.joint_armature,
-            )
-            pressure.wrap_joint(joint, s.moment_per_kpa)
-            encoder.wrap_joint(joint, weight)
-            joints.append(joint)
-            geom = f"{name}_seg{k}_geom"
-            body.add_geom(
-                name=geom,
-                type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                fromto=[0, 0, 0, seg, 0, 0],
-                size=[s.radius, 0, 0],
-                mass=chain.mass / n,
-                friction=list(s.pad_friction),
-                contype=HAND_CONTYPE,
-                conaffinity=HAND_CONAFFINITY,
-                rgba=[0.92, 0.92, 0.88, 1.0],
-            )
-            geoms.append(geom)
-            for x in sites_at.get(k, ()):
-                site = f"imu_{name}_{len(sites) + 1}"
-                body.add_site(name=site, pos=[x, 0.0, s.radius], size=[0.005, 0, 0])
-                sites.append(site)
-            parent = body
-        return geoms, sites, joints

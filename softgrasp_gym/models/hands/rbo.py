@@ -72,46 +72,18 @@ import mujoco
 import numpy as np
 
 from softgrasp_gym.models.hands.base import HandBlueprint, add_palm, require_radians
+from softgrasp_gym.models.hands.continuum import (
+    HAND_CONAFFINITY,
+    HAND_CONTYPE,
+    ChainSpec,
+    PneuFlexBeam,
+    add_chain,
+    add_pressure_motor,
+)
 from softgrasp_gym.models.hands.softhand import approach_offsets
 
 LONG_FINGERS = ("index", "middle", "ring", "little")
 CHAINS = ("thumb", *LONG_FINGERS)
-HAND_CONTYPE = 2  # hand geoms collide with the world (contype 1) but not with each other
-HAND_CONAFFINITY = 1
-
-
-@dataclasses.dataclass(frozen=True)
-class ChainSpec:
-    """One continuum actuator (finger or thumb), in the hand frame.
-
-    Attributes:
-        base: position of the chain's root on the palm (m).
-        direction: unit-ish vector along the unbent actuator, root to tip.
-        curl: direction in which the tip starts to move when the actuator bends (the
-            palmar side of the actuator); made orthogonal to ``direction``.
-        length: length of the bending part (m); the rounded tip adds ``radius``.
-        mass: total mass (kg), spread evenly over the segments.
-    """
-
-    base: tuple[float, float, float]
-    direction: tuple[float, float, float]
-    curl: tuple[float, float, float]
-    length: float
-    mass: float
-
-    def frame(self) -> np.ndarray:
-        """Rotation matrix (columns: chain x = direction, y = bending axis, z = dorsal)."""
-        x = np.asarray(self.direction, dtype=float)
-        x /= np.linalg.norm(x)
-        c = np.asarray(self.curl, dtype=float)
-        c = c - (c @ x) * x
-        norm = np.linalg.norm(c)
-        if norm < 1e-6:
-            raise ValueError(f"curl {self.curl} is parallel to the direction {self.direction}")
-        c /= norm
-        z = -c  # dorsal side; bending about +y moves +x towards -z (the curl)
-        y = np.cross(z, x)
-        return np.column_stack([x, y, z])
 
 
 def _finger(y: float, length: float, mass: float) -> ChainSpec:
@@ -120,7 +92,7 @@ def _finger(y: float, length: float, mass: float) -> ChainSpec:
 
 
 @dataclasses.dataclass(frozen=True)
-class RBOHandSpec:
+class RBOHandSpec(PneuFlexBeam):
     """Every physical parameter of the continuum soft hand.
 
     Lengths in m, masses in kg, modulus in Pa, pressures in kPa, times in s.
@@ -172,8 +144,7 @@ class RBOHandSpec:
     pad_friction: tuple[float, float, float] = (1.0, 0.01, 0.0005)
 
     def __post_init__(self) -> None:
-        if self.n_segments < 6:
-            raise ValueError(f"n_segments={self.n_segments} must be >= 6 for a continuum finger")
+        self.check_beam()
         names = [name for name, _ in self.chains]
         if sorted(names) != sorted(CHAINS):
             raise ValueError(f"chains must be exactly {CHAINS}, got {tuple(names)}")
@@ -183,27 +154,6 @@ class RBOHandSpec:
         for name, _, ratio in self.groups:
             if not ratio > 0:
                 raise ValueError(f"pressure ratio of group {name!r} must be positive, got {ratio}")
-        for field in ("silicone_modulus", "max_pressure", "chamber_area", "chamber_arm"):
-            if not getattr(self, field) > 0:
-                raise ValueError(f"{field}={getattr(self, field)} must be positive")
-        if len(self.imu_fractions) != 3 or not all(0 <= f < 1 for f in self.imu_fractions):
-            raise ValueError(f"imu_fractions={self.imu_fractions} must be 3 values in [0, 1)")
-        if self.limit_margin <= 1.0:
-            raise ValueError(f"limit_margin={self.limit_margin} must exceed 1 (free bending fits)")
-
-    @property
-    def bending_stiffness(self) -> float:
-        """E I of the actuator (N m^2)."""
-        return self.silicone_modulus * self.section_width * self.section_height**3 / 12.0
-
-    @property
-    def moment_per_kpa(self) -> float:
-        """Bending moment per kPa of pressure, A d * 1000 (N m / kPa = litres / rad)."""
-        return self.chamber_area * self.chamber_arm * 1.0e3
-
-    def segment_stiffness(self, chain: ChainSpec) -> float:
-        """k = E I / l of one joint of ``chain`` (N m / rad)."""
-        return self.bending_stiffness / (chain.length / self.n_segments)
 
     def group_ratio(self, chain: str) -> float:
         """Pressure of ``chain``'s group relative to the commanded pressure."""
@@ -232,12 +182,6 @@ class RBOHandBlueprint(HandBlueprint):
                 f"phalanges); expected one of {sorted(self.imu_sites)}"
             )
         return super().layout_sites(layout)
-
-
-def _mat_to_quat(mat: np.ndarray) -> list[float]:
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(mat).reshape(9))
-    return quat.tolist()
 
 
 class RBOHand:
@@ -269,85 +213,29 @@ class RBOHand:
         chains = dict(s.chains)
         for name in CHAINS:
             chain = chains[name]
-            n = s.n_segments
-            seg = chain.length / n
-            radius = s.thumb_radius if name == "thumb" else s.radius
-            stiffness = s.segment_stiffness(chain)
             bend = s.free_bend(name, chain)
-            ratio = s.group_ratio(name)
-            coef = ratio * s.moment_per_kpa
+            coef = s.group_ratio(name) * s.moment_per_kpa
             chain_tendon = model_spec.add_tendon(name=f"{name}_bend")  # total bend angle (rad)
-            sites_at = {}
-            for fraction in s.imu_fractions:
-                k = min(int(fraction * n), n - 1)
-                sites_at.setdefault(k, []).append(fraction * chain.length - k * seg)
-            parent = palm
-            geoms, sites = [], []
-            for k in range(n):
-                if k == 0:
-                    body = parent.add_body(
-                        name=f"{name}_seg0", pos=list(chain.base), quat=_mat_to_quat(chain.frame())
-                    )
-                else:
-                    body = parent.add_body(name=f"{name}_seg{k}", pos=[seg, 0.0, 0.0])
-                joint = f"{name}_bend{k}"
-                body.add_joint(
-                    name=joint,
-                    type=mujoco.mjtJoint.mjJNT_HINGE,
-                    axis=[0.0, 1.0, 0.0],
-                    range=[-s.hyperextension, s.limit_margin * bend],
-                    stiffness=[stiffness, 0.0, 0.0],
-                    springref=0.0,
-                    damping=stiffness * s.damping_time,
-                    armature=s.joint_armature,
-                )
+
+            def wrap(joint: str, name=name, coef=coef, bend=bend, chain_tendon=chain_tendon) -> None:
+                nonlocal closed_length
                 closure.wrap_joint(joint, coef)
                 group_tendons[group_of[name]].wrap_joint(joint, coef)
                 chain_tendon.wrap_joint(joint, 1.0)
                 closed_length += coef * bend
-                joints.append(joint)
-                geom = f"{name}_seg{k}_geom"
-                body.add_geom(
-                    name=geom,
-                    type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                    fromto=[0, 0, 0, seg, 0, 0],
-                    size=[radius, 0, 0],
-                    mass=chain.mass / n,
-                    friction=list(s.pad_friction),
-                    contype=HAND_CONTYPE,
-                    conaffinity=HAND_CONAFFINITY,
-                    rgba=[0.92, 0.92, 0.88, 1.0],
-                )
-                geoms.append(geom)
-                for x in sites_at.get(k, ()):
-                    site = f"imu_{name}_{len(sites) + 1}"
-                    body.add_site(name=site, pos=[x, 0.0, radius], size=[0.005, 0, 0])
-                    sites.append(site)
-                parent = body
+
+            radius = s.thumb_radius if name == "thumb" else s.radius
+            geoms, sites, names = add_chain(palm, name, chain, chain.base, s, radius=radius, free_bend=bend, wrap=wrap)
+            joints.extend(names)
             finger_geoms[name] = tuple(geoms)
             imu[name] = sites
 
-        def add_motor(name: str, tendon: str) -> None:
-            actuator = model_spec.add_actuator(
-                name=name, trntype=mujoco.mjtTrn.mjTRN_TENDON, target=tendon
-            )
-            # pressure (kPa) = max_pressure * filtered command; the tendon turns it into moments
-            actuator.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
-            actuator.dynprm[0] = s.inflation_timeconst
-            actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-            actuator.gainprm[0] = s.max_pressure
-            actuator.biastype = mujoco.mjtBias.mjBIAS_NONE
-            actuator.ctrllimited = True
-            actuator.ctrlrange = [0.0, 1.0]
-            actuator.forcelimited = True
-            actuator.forcerange = [0.0, s.max_pressure]
-
         if s.single_input:
             closure_actuator = "pressure"
-            add_motor(closure_actuator, "pressure_volume")
+            add_pressure_motor(model_spec, closure_actuator, "pressure_volume", s)
         else:
             for group, _, _ in s.groups:
-                add_motor(f"{group}_pressure", f"{group}_volume")
+                add_pressure_motor(model_spec, f"{group}_pressure", f"{group}_volume", s)
             closure_actuator = f"{s.groups[0][0]}_pressure"
 
         imu_sites = {"arapi16": ("imu_palm_back", *(site for c in CHAINS for site in imu[c]))}
