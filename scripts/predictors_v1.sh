@@ -45,7 +45,7 @@ if has checks; then
   {
     printf '# Dataset checks of the physics v1 files (issue 11), at commit %s, %s\n' "$COMMIT" "$(date -u +%FT%TZ)"
     printf '# by scripts/predictors_v1.sh; each command is shown above its output.\n'
-    check() { printf '\n$ %s\n' "$*"; softgrasp "$@"; }
+    check() { printf '\n$ OMP_NUM_THREADS=1 softgrasp %s\n' "$*"; softgrasp "$@"; }
     check dataset info --data "$DATA/averta2021_test.h5"
     check dataset info --data "$DATA/averta2021_train.h5"
     check dataset info --data "$DATA/arapi2020_softhand_train.h5"
@@ -54,7 +54,7 @@ if has checks; then
     done
   } > "$EVAL/dataset_checks.txt.tmp"
   mv "$EVAL/dataset_checks.txt.tmp" "$EVAL/dataset_checks.txt"
-  note "dataset checks -> $EVAL/dataset_checks.txt"
+  note "dataset checks -> $EVAL/dataset_checks.txt  # commit $COMMIT, $(date -u +%FT%TZ)"
 fi
 
 run_deltas() {  # fn: each Delta, PARALLEL at a time
