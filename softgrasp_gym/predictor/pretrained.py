@@ -25,6 +25,10 @@ PRETRAINED: dict[str, str] = {
     "softhand-averta17-gru1": "SoftHand, averta17 glove: Averta 2021 GRU, delta 1 s, success/central/lateral",
     "softhand-averta17-gru2": "SoftHand, averta17 glove: Averta 2021 GRU, delta 2 s, success/central/lateral",
     "softhand-averta17-gru3": "SoftHand, averta17 glove: Averta 2021 GRU, delta 3 s, success/central/lateral",
+    # physics v1 (GraspLift-v1, dataset schema 3): trained on the v1 averta2021 file (720 trials, root seed 11)
+    "softhand-averta17-v1-gru1": "SoftHand, averta17 glove, physics v1: Averta 2021 GRU, delta 1 s, success/central/lateral",
+    "softhand-averta17-v1-gru2": "SoftHand, averta17 glove, physics v1: Averta 2021 GRU, delta 2 s, success/central/lateral",
+    "softhand-averta17-v1-gru3": "SoftHand, averta17 glove, physics v1: Averta 2021 GRU, delta 3 s, success/central/lateral",
 }
 
 #: name -> sha256 of its shipped ``model.safetensors`` (update with the weights, never from the files).
@@ -34,6 +38,9 @@ PRETRAINED_SHA256: dict[str, str] = {
     "softhand-averta17-gru1": "f225d91c1572be47630ebe694118acf839c7177a3d05aa67b9098adf6fccbe80",
     "softhand-averta17-gru2": "7c2ea1d41fb8fcd777ef8f1fa5fc0a850ba584c35a5763c561ec868c4aec826c",
     "softhand-averta17-gru3": "aa91124349793d9cbdfec05f22c5f9ed422c128c5bfe003d6dbabbe59ccc0745",
+    "softhand-averta17-v1-gru1": "c0dd7455d5228ee41a0d00a49b4e1e55f9b333d0a40c808ea892af0b812725f9",
+    "softhand-averta17-v1-gru2": "cb58f4b55288f674deb7e614e243ad5657c3bfa89cd7be0f6a41510b63a8afc8",
+    "softhand-averta17-v1-gru3": "d4ae1a82ed35695fa7d15c0dffc73b4bd20416662841926df27661e0a77c3190",
 }
 
 
