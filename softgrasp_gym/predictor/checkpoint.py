@@ -40,7 +40,7 @@ import numpy as np
 import torch
 from safetensors import SafetensorError
 from safetensors.torch import load as st_load
-from safetensors.torch import save as st_save
+from softgrasp_gym.tensor_files import save_tensors
 
 from softgrasp_gym.io import atomic_write_bytes
 from softgrasp_gym.predictor.networks import GRUPredictor, IMUNet, build_model
@@ -166,7 +166,7 @@ def save(
     check_finite(tensors, f"the state dict of {model.ARCH!r}")
     directory = pathlib.Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    data = st_save(tensors, metadata={"format": "pt", "arch": full["arch"], "layout": full["layout"]})
+    data = save_tensors(tensors, metadata={"format": "pt", "arch": full["arch"], "layout": full["layout"]})
     atomic_write_bytes(directory / WEIGHTS, data)
     atomic_write_bytes(directory / SHA256, f"{_sha256(data)}  {WEIGHTS}\n".encode())
     atomic_write_bytes(directory / CONFIG, (json.dumps(full, indent=2, sort_keys=True) + "\n").encode())
