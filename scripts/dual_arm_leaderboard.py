@@ -83,7 +83,8 @@ def paper(args) -> int:
             records[doc["entry"]] = [json.loads(line) for line in path.read_text().splitlines()]
         any_records = next(iter(records.values()))
         classes = Counter(str(r["truth"]) for r in any_records)
-        lines += ["", "True classes (the no-recovery twins; `None`: the twin ended on a physics error): "
+        lines += ["", "True classes (the no-recovery twins; `None`: no trial label, a physics error or a reset whose grasp "
+                  "never lifted the object, which ends the episode at its first step): "
                   + ", ".join(f"{c} {k}" for c, k in sorted(classes.items())) + ".",
                   "Physics errors (the contact solver's ejections) in the entries' episodes: "
                   + ", ".join(f"{e} {sum(r['physics_error'] is not None for r in rs)}" for e, rs in records.items())
