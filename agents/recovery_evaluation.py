@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import datetime
 import json
 import pathlib
 import time
@@ -238,20 +237,9 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     killed run); nothing else is written unless the evaluation finished and its document
     passed the schema.
     """
-    from importlib.metadata import version
-
     from softgrasp_gym.agents.evaluation import episode_seeds
-    from softgrasp_gym.io import atomic_write_text
-    from softgrasp_gym.leaderboard import (
-        EPISODES_PER_TASK,
-        SCHEMA_VERSION,
-        _reused_chunks,
-        git_commit,
-        load_spec,
-        metric_values,
-        validate_results,
-    )
-    from softgrasp_gym.parallel import check_backend, run_tasks
+    from softgrasp_gym.leaderboard import EPISODES_PER_TASK, load_spec, run_chunks, write_results
+    from softgrasp_gym.parallel import check_backend
 
     if not entry or not all(c.isalnum() or c in "-_." for c in entry):
         raise ValueError(f"entry name {entry!r} must be non-empty letters, digits, '-', '_' or '.'")
@@ -266,38 +254,7 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     headers = [{"task": spec.task, "spec_version": spec.spec_version, "env_id": spec.env_id, "policy": str(policy),
                 "predictor": predictor, "seeds": chunk} for chunk in chunks]
     path = pathlib.Path(root) / "results" / spec.task / f"{entry}.json"
-    parts = path.with_name(f".{entry}.parts")
-    results = _reused_chunks(parts, headers, resume)
-    todo = [i for i in range(len(chunks)) if i not in results]
-    calls = [(policy, spec.options, predictor, chunks[i]) for i in todo]
-    for k, result in run_tasks(_run_chunk, calls, backend="local", workers=workers, address=None, progress=progress,
-                                desc=f"{spec.task} {entry}", unit="episode", weights=[len(chunks[i]) for i in todo]):
-        i = todo[k]
-        atomic_write_text(parts / f"chunk-{i:04d}.json", json.dumps({"header": headers[i], **result}) + "\n")
-        results[i] = result
-    records = [record for i in range(len(chunks)) for record in results[i]["records"]]
-    doc = {
-        "schema_version": SCHEMA_VERSION,
-        "task": spec.task,
-        "spec_version": spec.spec_version,
-        "env_id": spec.env_id,
-        "entry": entry,
-        "policy": loaded.name,
-        "group": group,
-        "versions": {"softgrasp-gym": version("softgrasp-gym"), "mujoco": version("mujoco")},
-        "commit": git_commit(),
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "root_seed": spec.root_seed,
-        "seeds": seeds,
-        "episodes": n,
-        "metrics": metric_values(spec, records),
-        "episodes_per_second": n / sum(r["seconds"] for r in results.values()),  # of one process
-    }
-    validate_results(doc, spec)
-    atomic_write_text(path.with_name(f"{entry}.episodes.jsonl"), "".join(json.dumps(r) + "\n" for r in records))
-    atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
-    if parts.exists():
-        import shutil
-
-        shutil.rmtree(parts)
+    results = run_chunks(_run_chunk, (policy, spec.options, predictor), chunks, headers, path, resume=resume,
+                         backend="local", workers=workers, address=None, progress=progress, desc=f"{spec.task} {entry}")
+    write_results(spec, loaded.name, group, seeds, results, path, episode_records=True)
     return path

@@ -288,6 +288,64 @@ def _reused_chunks(parts: pathlib.Path, headers: list[dict[str, Any]], resume: b
     return done
 
 
+def run_chunks(run_chunk, args: tuple, chunks: list[list[int]], headers: list[dict[str, Any]], path: pathlib.Path, *,
+               resume: bool, backend: str, workers: int, address: str | None, progress: bool,
+               desc: str) -> dict[int, dict[str, Any]]:
+    """Run ``run_chunk(*args, seeds)`` for every chunk of episode seeds not already finished,
+    writing each result atomically to ``.<entry>.parts/`` beside ``path`` as it finishes
+    (``resume`` reuses the parts whose header matches); returns chunk index -> result
+    (``{"records": [...], "seconds": ...}``)."""
+    from softgrasp_gym.parallel import run_tasks
+
+    parts = path.with_name(f".{path.stem}.parts")
+    results = _reused_chunks(parts, headers, resume)
+    todo = [i for i in range(len(chunks)) if i not in results]
+    calls = [(*args, chunks[i]) for i in todo]
+    for k, result in run_tasks(run_chunk, calls, backend=backend, workers=workers, address=address,
+                                progress=progress, desc=desc, unit="episode", weights=[len(chunks[i]) for i in todo]):
+        i = todo[k]
+        atomic_write_text(parts / f"chunk-{i:04d}.json", json.dumps({"header": headers[i], **result}) + "\n")
+        results[i] = result
+    return results
+
+
+def write_results(spec: BenchmarkSpec, policy: str, group: str | None, seeds: list[int],
+                  results: dict[int, dict[str, Any]], path: pathlib.Path, *, episode_records: bool = False) -> None:
+    """The results document of a finished run of ``policy`` (its name; the entry is ``path``'s
+    stem; metrics over every chunk's records, in seed order), checked against the schema,
+    then written to ``path`` (with ``episode_records``
+    also every episode's record, one JSON line each, to ``<entry>.episodes.jsonl``); the
+    run's parts are removed last."""
+    import shutil
+    from importlib.metadata import version
+
+    records = [record for i in range(len(results)) for record in results[i]["records"]]
+    doc = {
+        "schema_version": SCHEMA_VERSION,
+        "task": spec.task,
+        "spec_version": spec.spec_version,
+        "env_id": spec.env_id,
+        "entry": path.stem,
+        "policy": policy,
+        "group": group,
+        "versions": {"softgrasp-gym": version("softgrasp-gym"), "mujoco": version("mujoco")},
+        "commit": git_commit(),
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "root_seed": spec.root_seed,
+        "seeds": seeds,
+        "episodes": len(seeds),
+        "metrics": metric_values(spec, records),
+        "episodes_per_second": len(seeds) / sum(r["seconds"] for r in results.values()),  # of one process
+    }
+    validate_results(doc, spec)
+    if episode_records:
+        atomic_write_text(path.with_name(f"{path.stem}.episodes.jsonl"), "".join(json.dumps(r) + "\n" for r in records))
+    atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
+    parts = path.with_name(f".{path.stem}.parts")
+    if parts.exists():
+        shutil.rmtree(parts)
+
+
 def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = "leaderboards",
               group: str | None = None, predictor: str | None = None, episodes: int | None = None,
               trust_pickle: bool = False, backend: str = "local", workers: int = 1, address: str | None = None,
@@ -305,10 +363,8 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     count (``episodes_per_second`` is one process's speed). Each finished chunk is written atomically to ``results/<task>/.<entry>.parts/``
     (removed at the end); ``resume`` continues a killed run from them.
     """
-    from importlib.metadata import version
-
     from softgrasp_gym.agents.evaluation import episode_seeds, load_policy
-    from softgrasp_gym.parallel import check_backend, run_tasks
+    from softgrasp_gym.parallel import check_backend
 
     if not entry or not all(c.isalnum() or c in "-_." for c in entry):
         raise ValueError(f"entry name {entry!r} must be non-empty letters, digits, '-', '_' or '.'")
@@ -321,40 +377,10 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     chunks = [seeds[i : i + size] for i in range(0, n, size)]
     headers = [_chunk_header(spec, policy, predictor, chunk) for chunk in chunks]
     path = pathlib.Path(root) / "results" / spec.task / f"{entry}.json"
-    parts = path.with_name(f".{entry}.parts")
-    results = _reused_chunks(parts, headers, resume)
-    todo = [i for i in range(len(chunks)) if i not in results]
-    calls = [(policy, spec.env_id, spec.options, spec.root_seed, predictor, trust_pickle, chunks[i]) for i in todo]
-    for k, result in run_tasks(_run_chunk, calls, backend=backend, workers=workers, address=address,
-                                progress=progress, desc=f"{spec.task} {entry}", unit="episode",
-                                weights=[len(chunks[i]) for i in todo]):
-        i = todo[k]
-        atomic_write_text(parts / f"chunk-{i:04d}.json", json.dumps({"header": headers[i], **result}) + "\n")
-        results[i] = result
-    records = [record for i in range(len(chunks)) for record in results[i]["records"]]
-    doc = {
-        "schema_version": SCHEMA_VERSION,
-        "task": spec.task,
-        "spec_version": spec.spec_version,
-        "env_id": spec.env_id,
-        "entry": entry,
-        "policy": loaded.name,
-        "group": group,
-        "versions": {"softgrasp-gym": version("softgrasp-gym"), "mujoco": version("mujoco")},
-        "commit": git_commit(),
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "root_seed": spec.root_seed,
-        "seeds": seeds,
-        "episodes": n,
-        "metrics": metric_values(spec, records),
-        "episodes_per_second": n / sum(r["seconds"] for r in results.values()),  # of one process
-    }
-    validate_results(doc, spec)
-    atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
-    if parts.exists():
-        import shutil
-
-        shutil.rmtree(parts)
+    results = run_chunks(_run_chunk, (policy, spec.env_id, spec.options, spec.root_seed, predictor, trust_pickle),
+                         chunks, headers, path, resume=resume, backend=backend, workers=workers, address=address,
+                         progress=progress, desc=f"{spec.task} {entry}")
+    write_results(spec, loaded.name, group, seeds, results, path)
     return path
 
 

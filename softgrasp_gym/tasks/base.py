@@ -35,6 +35,19 @@ from softgrasp_gym.sim import GraspSimulation, ObjectPlacement
 from softgrasp_gym.tasks.options import TaskOptions
 
 
+def set_up_perturbations(sim: GraspSimulation, scenario, options: TaskOptions, rng: np.random.Generator) -> None:
+    """An episode's forces beyond the controller's, after ``sim.reset``: the failure scenario,
+    the physics version's contact model, and (unless ``slip_vibration=False``) the slip
+    vibration with its per-episode draw from ``rng``."""
+    scenario.setup(sim)
+    sim.perturbations.extend(options.physics.perturbations())
+    if options.slip_vibration is not False:
+        spec = None if options.slip_vibration is True else options.slip_vibration
+        vibration = SlipVibration(spec, randomize=True)
+        vibration.reset(rng)
+        sim.perturbations.append(vibration)
+
+
 class Task:
     """Base of the single-hand soft grasping tasks (see the task classes for their docs)."""
 
@@ -98,13 +111,7 @@ class Task:
         wrist = self.initial_wrist(object_name, rng)
         placement = ObjectPlacement(object_name, mass, friction, yaw=wrist.pop("object_yaw"))
         self.sim.reset(rng, [placement], {SINGLE_HAND: (wrist["wrist_pos"], wrist["wrist_quat"])})
-        scenario.setup(self.sim)
-        self.sim.perturbations.extend(options.physics.perturbations())
-        if options.slip_vibration is not False:
-            spec = None if options.slip_vibration is True else options.slip_vibration
-            vibration = SlipVibration(spec, randomize=True)
-            vibration.reset(rng)
-            self.sim.perturbations.append(vibration)
+        set_up_perturbations(self.sim, scenario, options, rng)
         self.labeler.reset()
         self.labels = self.labeler.update(self.sim)
         self.scenario = scenario

@@ -38,9 +38,9 @@ from softgrasp_gym.models.objects import OBJECTS
 from softgrasp_gym.models.scene import Manipulator, SceneBlueprint
 from softgrasp_gym.physics.labels import GraspLabeler
 from softgrasp_gym.physics.scenarios import LiftOffClock, ScenarioSpec, draw_scenario
-from softgrasp_gym.physics.slip import SlipVibration
 from softgrasp_gym.sim import GraspSimulation, ObjectPlacement, PhysicsError
 from softgrasp_gym.tasks import rewards
+from softgrasp_gym.tasks.base import set_up_perturbations
 from softgrasp_gym.tasks.grasp_lift import START_XY_NOISE, START_YAW_NOISE
 from softgrasp_gym.tasks.options import TaskOptions
 from softgrasp_gym.tasks.slip_hold import HangingLoad
@@ -346,13 +346,7 @@ class DualArmRecovery:
         wrist, yaw = self._holder_start(object_name, grasp, rng)
         home = (HOME_PALM - _rotation(PALM_UP) @ self.palm_offset, PALM_UP)
         self.sim.reset(rng, [ObjectPlacement(object_name, mass, friction, yaw=yaw)], {HOLDER: wrist, HELPER: home})
-        scenario.setup(self.sim)  # on the holder's grasp (DualArmSimulation)
-        self.sim.perturbations.extend(options.physics.perturbations())  # the holder's contact model
-        if options.slip_vibration is not False:
-            spec = None if options.slip_vibration is True else options.slip_vibration
-            vibration = SlipVibration(spec, randomize=True)
-            vibration.reset(rng)
-            self.sim.perturbations.append(vibration)
+        set_up_perturbations(self.sim, scenario, options, rng)  # on the holder's grasp (DualArmSimulation)
         self.labeler.reset()
         self.labels = self.labeler.update(self.sim)
         self.scenario = scenario
