@@ -15,6 +15,7 @@ import numpy as np
 from gymnasium import spaces
 
 from softgrasp_gym.sim import PhysicsError
+from softgrasp_gym.sim.rendering import ModelRenderer
 from softgrasp_gym.tasks.base import Task
 from softgrasp_gym.tasks.options import TaskOptions
 
@@ -69,7 +70,7 @@ class SoftGraspEnv(gym.Env):
         self.control_dt = self.sim.control_dt
         self.action_space = self.task.action_space()
         self.observation_space = self.task.observation_space()
-        self._renderer: mujoco.Renderer | None = None
+        self._renderer = ModelRenderer(*RENDER_SIZE)
         self._viewer = None
         self._last_obs: dict[str, np.ndarray] | None = None
 
@@ -125,13 +126,9 @@ class SoftGraspEnv(gym.Env):
     # -- rendering ----------------------------------------------------------------------
     def render(self):
         if self.render_mode == "rgb_array":
-            model = self.sim.model
-            if self._renderer is None or self._renderer.model is not model:
-                if self._renderer is not None:
-                    self._renderer.close()
-                self._renderer = mujoco.Renderer(model, *RENDER_SIZE)
-            self._renderer.update_scene(self.sim.data, camera="front")
-            return self._renderer.render()
+            renderer = self._renderer.get(self.sim.model)
+            renderer.update_scene(self.sim.data, camera="front")
+            return renderer.render()
         if self.render_mode == "human":
             from mujoco import viewer
 
@@ -141,15 +138,12 @@ class SoftGraspEnv(gym.Env):
         return None
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._renderer.close()
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
 
     def __getstate__(self):
         state = self.__dict__.copy()
-        state["_renderer"] = None
         state["_viewer"] = None
         return state

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import mujoco
 import numpy as np
 from gymnasium.utils import seeding
 from pettingzoo import AECEnv, ParallelEnv
@@ -41,6 +40,7 @@ from pettingzoo.utils import AgentSelector, wrappers
 
 from softgrasp_gym.envs.adapter import RENDER_SIZE, check_action
 from softgrasp_gym.sim import PhysicsError
+from softgrasp_gym.sim.rendering import ModelRenderer
 from softgrasp_gym.tasks.dual_arm_recovery import AGENTS, DualArmRecovery
 from softgrasp_gym.tasks.options import TaskOptions
 
@@ -78,7 +78,7 @@ class DualArmRecoveryParallelEnv(ParallelEnv):
         self.np_random, self.np_random_seed = seeding.np_random()
         self._last: dict[str, dict[str, np.ndarray]] | None = None
         self._cycles = 0
-        self._renderer: mujoco.Renderer | None = None
+        self._renderer = ModelRenderer(*RENDER_SIZE)
 
     @property
     def dt(self) -> float:
@@ -134,23 +134,12 @@ class DualArmRecoveryParallelEnv(ParallelEnv):
     def render(self):
         if self.render_mode is None:
             return None
-        model = self.sim.model
-        if self._renderer is None or self._renderer.model is not model:
-            if self._renderer is not None:
-                self._renderer.close()
-            self._renderer = mujoco.Renderer(model, *RENDER_SIZE)
-        self._renderer.update_scene(self.sim.data, camera="front")
-        return self._renderer.render()
+        renderer = self._renderer.get(self.sim.model)
+        renderer.update_scene(self.sim.data, camera="front")
+        return renderer.render()
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_renderer"] = None
-        return state
+        self._renderer.close()
 
 
 class DualArmRecoveryAECEnv(AECEnv):

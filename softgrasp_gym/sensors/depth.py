@@ -37,6 +37,8 @@ from collections.abc import Iterator
 import mujoco
 import numpy as np
 
+from softgrasp_gym.sim.rendering import ModelRenderer
+
 BACKENDS = ("raycast", "gl")
 GRID_SIZE = 32
 VOXEL_SIZE = 0.0075  # m
@@ -121,7 +123,7 @@ class DepthView:
         rays = self.camera.pixel_rays().reshape(-1, 3)
         self._norm = np.linalg.norm(rays, axis=1)
         self._unit = np.ascontiguousarray(rays / self._norm[:, None]).reshape(-1)
-        self._renderer: mujoco.Renderer | None = None
+        self._renderer = ModelRenderer(self.camera.height, self.camera.width, depth=True)
 
     def render(self, model: mujoco.MjModel, data: mujoco.MjData, hidden: np.ndarray | None = None) -> np.ndarray:
         """``(height, width)`` float64 depth image (m along the optical axis, ``inf``: no return).
@@ -145,10 +147,7 @@ class DepthView:
 
     def _gl(self, model, data) -> np.ndarray:
         c = self.camera
-        if self._renderer is None or self._renderer.model is not model:
-            self.close()
-            self._renderer = mujoco.Renderer(model, c.height, c.width)
-            self._renderer.enable_depth_rendering()
+        renderer = self._renderer.get(model)
         forward, _, _ = self.camera.frame()
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
@@ -162,8 +161,8 @@ class DepthView:
         saved_fovy = model.vis.global_.fovy
         model.vis.global_.fovy = c.fovy
         try:
-            self._renderer.update_scene(data, camera=cam, scene_option=option)
-            depth = self._renderer.render().astype(np.float64)
+            renderer.update_scene(data, camera=cam, scene_option=option)
+            depth = renderer.render().astype(np.float64)
         finally:
             model.vis.global_.fovy = saved_fovy
         far = model.vis.map.zfar * model.stat.extent
@@ -171,14 +170,7 @@ class DepthView:
         return depth
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_renderer"] = None  # GL contexts do not pickle; made again on first use
-        return state
+        self._renderer.close()
 
 
 def point_cloud(depth: np.ndarray, camera: DepthCameraSpec) -> np.ndarray:
