@@ -1,4 +1,4 @@
-"""``softgrasp demo``: the scripted grasp on every eigen-object and handle.
+"""``softgrasp demo``: the scripted grasp on every eigen-object and handle (GraspLift-v1).
 
 Prints a table (object, mass, friction, lifted?, held?, max slip) and writes a PNG of the
 IMU streams of one success and one failure, in the style of the seed papers' figures.
@@ -18,6 +18,7 @@ from softgrasp_gym.io import atomic_path, check_writable
 from softgrasp_gym.models.objects import OBJECT_GROUPS
 
 DEMO_OBJECTS = OBJECT_GROUPS["eigen"] + OBJECT_GROUPS["handles"]
+DEMO_ENV = "softgrasp/GraspLift-v1"  # the newest physics
 
 
 @dataclasses.dataclass
@@ -38,7 +39,7 @@ class Trial:
 def run_trial(object_name: str, hand: str, seed: int, max_steps: int = 700) -> Trial:
     """Run the scripted grasp once on one object and record the IMU stream."""
     grasp = grasp_for(object_name)
-    env = gym.make("softgrasp/GraspLift-v0", hand=hand, objects=object_name, grasp=grasp)
+    env = gym.make(DEMO_ENV, hand=hand, objects=object_name, grasp=grasp)
     obs, info = env.reset(seed=seed)
     policy = ScriptedGrasp(grasp, env.unwrapped.control_dt)
     times, samples, lifted = [info["time"]], [obs["imu"][-1]], False
@@ -72,7 +73,7 @@ def render_grasp(hand: str, object_name: str, path: pathlib.Path, seed: int = 0)
 
     grasp = grasp_for(object_name)
     env = gym.make(
-        "softgrasp/GraspLift-v0", hand=hand, objects=object_name, grasp=grasp,
+        DEMO_ENV, hand=hand, objects=object_name, grasp=grasp,
         render_mode="rgb_array", max_episode_steps=None,
     )  # fmt: skip
     obs, _ = env.reset(seed=seed)
