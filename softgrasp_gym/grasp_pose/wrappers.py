@@ -8,6 +8,7 @@ import numpy as np
 from gymnasium import spaces
 
 from softgrasp_gym.grasp_pose import poses
+from softgrasp_gym.wrappers.primitives import OneDecision
 
 
 class MultiDiscreteGraspPose(gym.ActionWrapper):
@@ -40,15 +41,7 @@ class DepthObservation(gym.ObservationWrapper):
         return {**observation, "depth": np.minimum(depth, self._max_range).astype(np.float32)}
 
 
-class GraspPoseBandit(gym.Wrapper):
+class GraspPoseBandit(OneDecision):
     """One step per grasp: ``step(pose)`` plays the whole episode with that pose and returns its
     last observation, the summed reward (1 for a success), ``terminated`` or ``truncated`` (always
     one of them) and the last info, so a policy sees only the reset's grid (a contextual bandit)."""
-
-    def step(self, action):
-        total = 0.0
-        while True:
-            obs, reward, terminated, truncated, info = self.env.step(action)
-            total += float(reward)
-            if terminated or truncated:
-                return obs, total, terminated, truncated, info

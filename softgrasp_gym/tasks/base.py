@@ -35,6 +35,22 @@ from softgrasp_gym.sim import GraspSimulation, ObjectPlacement
 from softgrasp_gym.tasks.options import TaskOptions
 
 
+def draw_episode(options: TaskOptions, rng: np.random.Generator) -> tuple[str, float, float, Any]:
+    """An episode's object (uniform over ``options.objects``), its mass and friction (uniform
+    over the options' ranges, or the object's defaults) and its failure scenario (uniform over
+    ``options.scenario``, parameters drawn from ``options.scenario_spec``), in this order from
+    ``rng``."""
+    object_name = options.objects[int(rng.integers(len(options.objects)))]
+    obj = OBJECTS[object_name]
+    lo, hi = options.mass_range or options.default_mass(object_name)
+    mass = float(rng.uniform(lo, hi))
+    flo, fhi = options.friction_range or (obj.friction, obj.friction)
+    friction = float(rng.uniform(flo, fhi))
+    scenarios = options.scenario
+    scenario = draw_scenario(scenarios[int(rng.integers(len(scenarios)))], options.scenario_spec, rng)
+    return object_name, mass, friction, scenario
+
+
 def set_up_perturbations(sim: GraspSimulation, scenario, options: TaskOptions, rng: np.random.Generator) -> None:
     """An episode's forces beyond the controller's, after ``sim.reset``: the failure scenario,
     the physics version's contact model, and (unless ``slip_vibration=False``) the slip
@@ -98,14 +114,8 @@ class Task:
     def initialize_episode(self, rng: np.random.Generator) -> None:
         """Draw and place a new episode, then ``start`` it (see the module doc)."""
         options = self.options
-        object_name = options.objects[int(rng.integers(len(options.objects)))]
+        object_name, mass, friction, scenario = draw_episode(options, rng)
         obj = OBJECTS[object_name]
-        lo, hi = options.mass_range or options.default_mass(object_name)
-        mass = float(rng.uniform(lo, hi))
-        flo, fhi = options.friction_range or (obj.friction, obj.friction)
-        friction = float(rng.uniform(flo, fhi))
-        scenarios = options.scenario
-        scenario = draw_scenario(scenarios[int(rng.integers(len(scenarios)))], options.scenario_spec, rng)
         if self.payload_at_reset and scenario.added_mass is not None:
             mass = obj.base_mass + scenario.added_mass
         wrist = self.initial_wrist(object_name, rng)

@@ -34,13 +34,12 @@ from softgrasp_gym.controllers.wrist import (
     move_wrist,
 )
 from softgrasp_gym.models.mounts import ArmMount
-from softgrasp_gym.models.objects import OBJECTS
 from softgrasp_gym.models.scene import Manipulator, SceneBlueprint
 from softgrasp_gym.physics.labels import GraspLabeler
-from softgrasp_gym.physics.scenarios import LiftOffClock, ScenarioSpec, draw_scenario
+from softgrasp_gym.physics.scenarios import LiftOffClock, ScenarioSpec
 from softgrasp_gym.sim import GraspSimulation, ObjectPlacement, PhysicsError
 from softgrasp_gym.tasks import rewards
-from softgrasp_gym.tasks.base import set_up_perturbations
+from softgrasp_gym.tasks.base import draw_episode, set_up_perturbations
 from softgrasp_gym.tasks.grasp_lift import START_XY_NOISE, START_YAW_NOISE
 from softgrasp_gym.tasks.options import TaskOptions
 from softgrasp_gym.tasks.slip_hold import HangingLoad
@@ -334,14 +333,7 @@ class DualArmRecovery:
 
     def _draw(self, rng: np.random.Generator) -> None:
         options = self.options
-        object_name = options.objects[int(rng.integers(len(options.objects)))]
-        obj = OBJECTS[object_name]
-        lo, hi = options.mass_range or options.default_mass(object_name)
-        mass = float(rng.uniform(lo, hi))
-        flo, fhi = options.friction_range or (obj.friction, obj.friction)
-        friction = float(rng.uniform(flo, fhi))
-        scenarios = options.scenario
-        scenario = draw_scenario(scenarios[int(rng.integers(len(scenarios)))], options.scenario_spec, rng)
+        object_name, mass, friction, scenario = draw_episode(options, rng)
         grasp = grasp_for(object_name)
         wrist, yaw = self._holder_start(object_name, grasp, rng)
         home = (HOME_PALM - _rotation(PALM_UP) @ self.palm_offset, PALM_UP)
