@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# Physics v1 (issue 11): the arapi2020 files of paper 1's three columns (SoftHand, RBO hand,
+# both merged), their dataset checks, and Arapi's success/failure classifier trained on each
+# with scripts/train_pretrained.sh's settings into NEW directories
+# softgrasp_gym/predictor/weights/<hand>-arapi16-v1-classifier (the v0 weights are left alone),
+# evaluated on the test file of the same column (root seeds never used in development or
+# training). Writes docs/predictors/v1/arapi_dataset_checks.txt, <hand>-arapi16-v1-classifier/
+# (evaluate's outputs) and appends to docs/predictors/v1/COMMAND (commit, commands, wall times).
+# Arapi's predictor (the CNN + LSTM) is not trained here: it took most of an hour per hand on
+# this 2-core machine.
+#
+# Run it from a clean checkout of a commit, e.g. git worktree add --detach /tmp/wt HEAD;
+# cd /tmp/wt; DATA=/path/to/data/v1 PYTHONPATH=$PWD scripts/arapi_classifiers_v1.sh
+# (DATA keeps the generated files: the SoftHand training file is train_pretrained.sh's).
+set -euo pipefail
+DATA=${DATA:-data/v1}
+WEIGHTS=softgrasp_gym/predictor/weights
+EVAL=docs/predictors/v1
+WORKERS=${WORKERS:-2}
+export OMP_NUM_THREADS=${OMP_NUM_THREADS:-2}
+if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
+  echo "refusing to run on a dirty tree (commit first; the commit is recorded in $EVAL/COMMAND)" >&2
+  exit 1
+fi
+COMMIT=$(git rev-parse HEAD)
+mkdir -p "$EVAL" "$DATA"
+LOG="$EVAL/COMMAND"
+note() { printf '%s\n' "$*" >> "$LOG"; }
+timed() {  # run a command, log it with its wall time
+  local t0=$SECONDS
+  "$@"
+  note "$(printf '%q ' "$@")  # $((SECONDS - t0)) s, commit $COMMIT, $(date -u +%FT%TZ)"
+}
+python -c "import softgrasp_gym, sys; sys.exit(0 if softgrasp_gym.__file__.startswith('$PWD/') else 'softgrasp_gym imported from ' + softgrasp_gym.__file__ + ', not this checkout: set PYTHONPATH=$PWD')"
+
+gen() {  # n seed hand name
+  [ -f "$DATA/$4.h5" ] || timed softgrasp dataset generate --protocol arapi2020 --n "$1" --seed "$2" --hand "$3" \
+    --out "$DATA/$4.h5" --workers "$WORKERS" --resume
+}
+gen 200 21 softhand arapi2020_softhand_train
+gen 80 22 softhand arapi2020_softhand_test
+gen 200 23 rbo arapi2020_rbo_train
+gen 80 24 rbo arapi2020_rbo_test
+for part in train test; do
+  [ -f "$DATA/arapi2020_mixed_$part.h5" ] || timed softgrasp dataset merge --out "$DATA/arapi2020_mixed_$part.h5" \
+    --data "$DATA/arapi2020_softhand_$part.h5" "$DATA/arapi2020_rbo_$part.h5"
+done
+
+{
+  printf '# Dataset checks of the physics v1 arapi2020 files (issue 11), at commit %s, %s\n' "$COMMIT" "$(date -u +%FT%TZ)"
+  printf '# by scripts/arapi_classifiers_v1.sh; each command is shown above its output.\n'
+  check() { printf '\n$ softgrasp %s\n' "$*"; softgrasp "$@"; }
+  for hand in softhand rbo mixed; do
+    check dataset info --data "$DATA/arapi2020_${hand}_test.h5"
+  done
+  for hand in softhand rbo; do
+    check dataset baseline --data "$DATA/arapi2020_${hand}_test.h5" --train "$DATA/arapi2020_${hand}_train.h5"
+  done
+} > "$EVAL/arapi_dataset_checks.txt.tmp"
+mv "$EVAL/arapi_dataset_checks.txt.tmp" "$EVAL/arapi_dataset_checks.txt"
+note "arapi2020 dataset checks -> $EVAL/arapi_dataset_checks.txt  # commit $COMMIT, $(date -u +%FT%TZ)"
+
+for hand in softhand rbo mixed; do
+  timed softgrasp predictor train --arch classifier --data "$DATA/arapi2020_${hand}_train.h5" --seed 0 \
+    --weights-dtype float16 --out "$WEIGHTS/$hand-arapi16-v1-classifier" --no-progress
+  timed softgrasp predictor evaluate --model "$WEIGHTS/$hand-arapi16-v1-classifier" \
+    --data "$DATA/arapi2020_${hand}_test.h5" --out "$EVAL/$hand-arapi16-v1-classifier"
+done
+sha256sum "$WEIGHTS"/*-arapi16-v1-classifier/model.safetensors >> "$LOG"
