@@ -29,6 +29,10 @@ PRETRAINED: dict[str, str] = {
     "softhand-averta17-v1-gru1": "SoftHand, averta17 glove, physics v1: Averta 2021 GRU, delta 1 s, success/central/lateral",
     "softhand-averta17-v1-gru2": "SoftHand, averta17 glove, physics v1: Averta 2021 GRU, delta 2 s, success/central/lateral",
     "softhand-averta17-v1-gru3": "SoftHand, averta17 glove, physics v1: Averta 2021 GRU, delta 3 s, success/central/lateral",
+    # physics v1: Arapi 2020's classifier for paper 1's three columns (200 training trials per hand)
+    "softhand-arapi16-v1-classifier": "SoftHand, arapi16 glove, physics v1: Arapi 2020 whole-trial success/failure classifier",
+    "rbo-arapi16-v1-classifier": "RBO hand, arapi16 glove, physics v1: Arapi 2020 whole-trial success/failure classifier",
+    "mixed-arapi16-v1-classifier": "SoftHand and RBO hand merged, arapi16 glove, physics v1: Arapi 2020 whole-trial classifier",
 }
 
 #: name -> sha256 of its shipped ``model.safetensors`` (update with the weights, never from the files).
@@ -41,6 +45,9 @@ PRETRAINED_SHA256: dict[str, str] = {
     "softhand-averta17-v1-gru1": "c0dd7455d5228ee41a0d00a49b4e1e55f9b333d0a40c808ea892af0b812725f9",
     "softhand-averta17-v1-gru2": "cb58f4b55288f674deb7e614e243ad5657c3bfa89cd7be0f6a41510b63a8afc8",
     "softhand-averta17-v1-gru3": "d4ae1a82ed35695fa7d15c0dffc73b4bd20416662841926df27661e0a77c3190",
+    "softhand-arapi16-v1-classifier": "89656da723a775f463591ec23a91ae6592a62a2ef7daf66fb30e9f79b54ea654",
+    "rbo-arapi16-v1-classifier": "968f881d12f8acea767a750aea6695fdb77cd485aa8bbe29f81c2957738d2ac9",
+    "mixed-arapi16-v1-classifier": "0c1d9b87cc8837ce94c9189c1ce61cf4e89b82cf631e3c0db7799a3222be1771",
 }
 
 
