@@ -6,8 +6,8 @@
 # evaluated on the test file of the same column (root seeds never used in development or
 # training). Writes docs/predictors/v1/arapi_dataset_checks.txt, <hand>-arapi16-v1-classifier/
 # (evaluate's outputs) and appends to docs/predictors/v1/COMMAND (commit, commands, wall times).
-# Arapi's predictor (the CNN + LSTM) is not trained here: it took most of an hour per hand on
-# this 2-core machine.
+# Arapi's predictor (the CNN + LSTM) is not trained here: its v0 training took 34 min for one
+# hand on this 2-core machine (2026 s over 12 epochs).
 #
 # Run it from a clean checkout of a commit, e.g. git worktree add --detach /tmp/wt HEAD;
 # cd /tmp/wt; DATA=/path/to/data/v1 PYTHONPATH=$PWD scripts/arapi_classifiers_v1.sh
