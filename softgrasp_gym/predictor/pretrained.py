@@ -33,6 +33,8 @@ PRETRAINED: dict[str, str] = {
     "softhand-arapi16-v1-classifier": "SoftHand, arapi16 glove, physics v1: Arapi 2020 whole-trial success/failure classifier",
     "rbo-arapi16-v1-classifier": "RBO hand, arapi16 glove, physics v1: Arapi 2020 whole-trial success/failure classifier",
     "mixed-arapi16-v1-classifier": "SoftHand and RBO hand merged, arapi16 glove, physics v1: Arapi 2020 whole-trial classifier",
+    "softhand-arapi16-v1-predictor": "SoftHand, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor (CNN + LSTM)",
+    "rbo-arapi16-v1-predictor": "RBO hand, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor (CNN + LSTM)",
 }
 
 #: name -> sha256 of its shipped ``model.safetensors`` (update with the weights, never from the files).
@@ -48,6 +50,8 @@ PRETRAINED_SHA256: dict[str, str] = {
     "softhand-arapi16-v1-classifier": "89656da723a775f463591ec23a91ae6592a62a2ef7daf66fb30e9f79b54ea654",
     "rbo-arapi16-v1-classifier": "968f881d12f8acea767a750aea6695fdb77cd485aa8bbe29f81c2957738d2ac9",
     "mixed-arapi16-v1-classifier": "0c1d9b87cc8837ce94c9189c1ce61cf4e89b82cf631e3c0db7799a3222be1771",
+    "softhand-arapi16-v1-predictor": "5810537cf44f6d6bd11700c1fd7175c42be4902d4ed66e1118da5ac036f6f0e4",
+    "rbo-arapi16-v1-predictor": "f5cfe88e0ac7ad3a8fdabbf1fd8f1b1b4e1ba96ff902e96ebe5d79c8e79bcf1a",
 }
 
 
