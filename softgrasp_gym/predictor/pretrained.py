@@ -35,6 +35,7 @@ PRETRAINED: dict[str, str] = {
     "mixed-arapi16-v1-classifier": "SoftHand and RBO hand merged, arapi16 glove, physics v1: Arapi 2020 whole-trial classifier",
     "softhand-arapi16-v1-predictor": "SoftHand, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor (CNN + LSTM)",
     "rbo-arapi16-v1-predictor": "RBO hand, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor (CNN + LSTM)",
+    "mixed-arapi16-v1-predictor": "SoftHand and RBO hand merged, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor",
 }
 
 #: name -> sha256 of its shipped ``model.safetensors`` (update with the weights, never from the files).
@@ -52,6 +53,7 @@ PRETRAINED_SHA256: dict[str, str] = {
     "mixed-arapi16-v1-classifier": "0c1d9b87cc8837ce94c9189c1ce61cf4e89b82cf631e3c0db7799a3222be1771",
     "softhand-arapi16-v1-predictor": "5810537cf44f6d6bd11700c1fd7175c42be4902d4ed66e1118da5ac036f6f0e4",
     "rbo-arapi16-v1-predictor": "f5cfe88e0ac7ad3a8fdabbf1fd8f1b1b4e1ba96ff902e96ebe5d79c8e79bcf1a",
+    "mixed-arapi16-v1-predictor": "62951c42cc7c15924fc48648d7d86ddb2128e417387336a33579b3b2d4e2eb7a",
 }
 
 
