@@ -18,20 +18,10 @@ WEIGHTS=softgrasp_gym/predictor/weights
 EVAL=docs/predictors/v1
 WORKERS=${WORKERS:-2}
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-2}
-if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
-  echo "refusing to run on a dirty tree (commit first; the commit is recorded in $EVAL/COMMAND)" >&2
-  exit 1
-fi
-COMMIT=$(git rev-parse HEAD)
-mkdir -p "$EVAL" "$DATA"
+mkdir -p "$DATA"
 LOG="$EVAL/COMMAND"
-note() { printf '%s\n' "$*" >> "$LOG"; }
-timed() {  # run a command, log it with its wall time
-  local t0=$SECONDS
-  "$@"
-  note "$(printf '%q ' "$@")  # $((SECONDS - t0)) s, commit $COMMIT, $(date -u +%FT%TZ)"
-}
-python -c "import softgrasp_gym, sys; sys.exit(0 if softgrasp_gym.__file__.startswith('$PWD/') else 'softgrasp_gym imported from ' + softgrasp_gym.__file__ + ', not this checkout: set PYTHONPATH=$PWD')"
+# shellcheck source=scripts/provenance.sh
+source "$(dirname "$0")/provenance.sh"
 
 gen() {  # n seed hand name
   [ -f "$DATA/$4.h5" ] || timed softgrasp dataset generate --protocol arapi2020 --n "$1" --seed "$2" --hand "$3" \

@@ -25,21 +25,10 @@ PARALLEL=${PARALLEL:-3}
 export OMP_NUM_THREADS=1
 has() { [[ " $STAGES " == *" $1 "* ]]; }
 
-if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
-  echo "refusing to run on a dirty tree (commit first; the commit is recorded in $EVAL/COMMAND)" >&2
-  exit 1
-fi
-COMMIT=$(git rev-parse HEAD)
-mkdir -p "$EVAL"
 LOG="$EVAL/COMMAND"
+# shellcheck source=scripts/provenance.sh
+source "$(dirname "$0")/provenance.sh"
 [ -f "$LOG" ] || printf '# scripts/predictors_v1.sh at commit %s\n' "$COMMIT" > "$LOG"
-note() { printf '%s\n' "$*" >> "$LOG"; }
-timed() {  # run a command, log it with its wall time
-  local t0=$SECONDS
-  "$@"
-  note "$(printf '%q ' "$@")  # $((SECONDS - t0)) s, commit $COMMIT, $(date -u +%FT%TZ)"
-}
-python -c "import softgrasp_gym, sys; sys.exit(0 if softgrasp_gym.__file__.startswith('$PWD/') else 'softgrasp_gym imported from ' + softgrasp_gym.__file__ + ', not this checkout: set PYTHONPATH=$PWD')"
 
 if has checks; then
   {
