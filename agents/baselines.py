@@ -6,8 +6,11 @@ batch of observations (a dict of arrays with a leading env axis, as an SB3 ``Vec
 returns them), so :mod:`softgrasp_gym.agents.evaluation` and the leaderboard treat them
 alike. ``episode_start`` (``(n_envs,)`` bool) flags observations that begin an episode.
 
-Actions follow SlipHold-v0: ``[grip, tilt_x, tilt_y]`` in [-1, 1]; ``grip`` 0 is the
-nominal grip, +1 the hardest squeeze. The wrist is never tilted by these baselines.
+Actions follow SlipHold: ``[grip, tilt_x, tilt_y]`` in [-1, 1]; ``grip`` 0 is the
+nominal grip, +1 the hardest squeeze. The wrist is never tilted by these baselines. The
+privileged reactions (:class:`DisturbanceReaction`, :class:`SlipOnsetReaction`) read what
+only the simulator knows (SlipHold-v2's ``privileged=True`` observation): ceilings for the
+leaderboard, ranked apart from the policies that see only the glove.
 """
 
 from __future__ import annotations
@@ -66,6 +69,78 @@ class MaxGrip(ConstantGrip):
 
     def __init__(self, action_space: spaces.Space) -> None:
         super().__init__(action_space, 1.0)
+
+
+class FragileFlagRule:
+    """The nominal grip on fragile objects, the hardest squeeze on the others, all episode
+    (reads the observed ``fragile`` flag; a reference rule, not privileged)."""
+
+    def __init__(self, action_space: spaces.Space) -> None:
+        check_action_space(action_space, "FragileFlagRule")
+        self.action_space = action_space
+
+    def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
+        actions = np.zeros((_n_envs(obs), *ACTION_SHAPE), dtype=np.float32)
+        actions[:, GRIP] = np.where(np.asarray(obs["fragile"])[:, 0] > 0.5, 0.0, 1.0)
+        return actions, state
+
+
+#: Grip action of the privileged reactions on fragile objects: a 1.22x force limit, about
+#: 100 N of hand normal force (below SlipHold's 105 N crush threshold; measured on v2).
+FRAGILE_SQUEEZE = 0.7
+
+
+class _PrivilegedReaction:
+    """Nominal grip until ``fires(obs)`` is first true in an episode, then the squeeze
+    (``FRAGILE_SQUEEZE`` on fragile objects, +1 on the others) to the episode's end.
+    Reads SlipHold-v2's privileged observation (``gym.make(..., privileged=True)``)."""
+
+    needs = ("disturbance", "slipping", "fragile")
+
+    def __init__(self, action_space: spaces.Space) -> None:
+        check_action_space(action_space, type(self).__name__)
+        self.action_space = action_space
+        self._on = np.zeros(0, dtype=bool)
+
+    def fires(self, obs) -> np.ndarray:
+        raise NotImplementedError
+
+    def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
+        missing = [key for key in self.needs if key not in obs]
+        if missing:
+            raise ValueError(f"{type(self).__name__} reads the privileged observation {missing}: "
+                             "make the env with privileged=True (SlipHold-v2)")
+        n = _n_envs(obs)
+        if self._on.shape != (n,):
+            self._on = np.zeros(n, dtype=bool)
+        if episode_start is not None:
+            self._on[np.asarray(episode_start, dtype=bool)] = False
+        self._on |= self.fires(obs)
+        squeeze = np.where(np.asarray(obs["fragile"])[:, 0] > 0.5, FRAGILE_SQUEEZE, 1.0)
+        actions = np.zeros((n, *ACTION_SHAPE), dtype=np.float32)
+        actions[:, GRIP] = np.where(self._on, squeeze, 0.0)
+        return actions, state
+
+
+class DisturbanceReaction(_PrivilegedReaction):
+    """Squeeze ``lag`` s after the scenario's disturbance starts (privileged)."""
+
+    def __init__(self, action_space: spaces.Space, lag: float = 0.0) -> None:
+        super().__init__(action_space)
+        if not (np.isfinite(lag) and lag >= 0):
+            raise ValueError(f"lag must be a finite number of seconds >= 0, got {lag!r}")
+        self.lag = float(lag)
+
+    def fires(self, obs) -> np.ndarray:
+        disturbance = np.asarray(obs["disturbance"])
+        return (disturbance[:, 0] > 0.5) & (disturbance[:, 1] >= self.lag - 1e-6)
+
+
+class SlipOnsetReaction(_PrivilegedReaction):
+    """Squeeze at the labelled slip onset (5 mm or 0.08 rad in the palm; privileged)."""
+
+    def fires(self, obs) -> np.ndarray:
+        return np.asarray(obs["slipping"])[:, 0] > 0.5
 
 
 class RandomPolicy:

@@ -2,7 +2,10 @@
 
 Episode ``i`` is reset with the ``i``-th seed spawned from the root seed
 (``numpy.random.SeedSequence(root).spawn``), so every policy meets the same episodes. A
-policy is a baseline name (``random``, ``no_reaction``, ``max_grip``, ``predictor_trigger``),
+policy is a baseline name (``random``, ``no_reaction``, ``max_grip``, ``fragile_flag``,
+``predictor_trigger``, or a privileged reference of SlipHold-v2: ``privileged_disturbance``,
+``privileged_disturbance_late``, ``privileged_slip_onset``, which run the env with
+``privileged=True``),
 a safe policy directory (:mod:`~softgrasp_gym.agents.safe_policy`, loaded without unpickling),
 or, with ``trust_pickle``, the ``model.zip`` of a ``softgrasp train`` run; ``policy.json`` or
 ``run.json`` says which algorithm and observation wrappers to rebuild.
@@ -21,7 +24,10 @@ import numpy as np
 from softgrasp_gym.agents import baselines
 from softgrasp_gym.agents.training import ObservationSetup, algorithms, check_env_id
 
-BASELINES = ("random", "no_reaction", "max_grip", "predictor_trigger")
+#: Privileged references: name -> the lag (s) after the disturbance start, or None for the
+#: reaction at the labelled slip onset.
+PRIVILEGED_BASELINES = {"privileged_disturbance": 0.0, "privileged_disturbance_late": 0.5, "privileged_slip_onset": None}
+BASELINES = ("random", "no_reaction", "max_grip", "fragile_flag", "predictor_trigger", *PRIVILEGED_BASELINES)
 
 
 def episode_seeds(root: int, n: int) -> list[int]:
@@ -37,6 +43,11 @@ class LoadedPolicy:
     policy: Any
     setup: ObservationSetup
     name: str
+    privileged: bool = False
+
+    def env_options(self, options: dict[str, Any]) -> dict[str, Any]:
+        """The ``gym.make`` options this policy runs with: ``options``, privileged if it is."""
+        return {**options, "privileged": True} if self.privileged else dict(options)
 
 
 def _setup(observation: Any, where: str) -> ObservationSetup:
@@ -60,6 +71,12 @@ def _baseline(spec: str, space: gym.Space, seed: int, predictor: str | None) -> 
         return LoadedPolicy(baselines.NoReaction(space), ObservationSetup(), spec)
     if spec == "max_grip":
         return LoadedPolicy(baselines.MaxGrip(space), ObservationSetup(), spec)
+    if spec == "fragile_flag":
+        return LoadedPolicy(baselines.FragileFlagRule(space), ObservationSetup(), spec)
+    if spec in PRIVILEGED_BASELINES:
+        lag = PRIVILEGED_BASELINES[spec]
+        policy = baselines.SlipOnsetReaction(space) if lag is None else baselines.DisturbanceReaction(space, lag)
+        return LoadedPolicy(policy, ObservationSetup(), spec, privileged=True)
     from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR
 
     name = f"{spec} ({predictor or DEFAULT_PREDICTOR})"
@@ -126,7 +143,7 @@ def run_episodes(
 ) -> list[dict[str, Any]]:
     """Play one episode per seed (deterministic actions); one record per episode, its
     length in steps and in simulated seconds (``env.unwrapped.dt`` per step)."""
-    env = loaded.setup.wrap(gym.make(env_id, **env_options))
+    env = loaded.setup.wrap(gym.make(env_id, **loaded.env_options(env_options)))
     dt = float(env.unwrapped.dt)
     records = []
     try:
@@ -194,6 +211,7 @@ def evaluate(policy: str, env_id: str, episodes: int, seed: int, env_options: di
         "env_id": env_id,
         "seed": seed,
         "episodes": episodes,
+        "privileged": loaded.privileged,
         "metrics": summarize(records),
         "episodes_per_second": episodes / seconds,
         "records": records,

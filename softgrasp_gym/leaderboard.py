@@ -310,12 +310,14 @@ def run_chunks(run_chunk, args: tuple, chunks: list[list[int]], headers: list[di
 
 
 def write_results(spec: BenchmarkSpec, policy: str, group: str | None, seeds: list[int],
-                  results: dict[int, dict[str, Any]], path: pathlib.Path, *, episode_records: bool = False) -> None:
+                  results: dict[int, dict[str, Any]], path: pathlib.Path, *, episode_records: bool = False,
+                  privileged: bool = False) -> None:
     """The results document of a finished run of ``policy`` (its name; the entry is ``path``'s
     stem; metrics over every chunk's records, in seed order), checked against the schema,
     then written to ``path`` (with ``episode_records``
     also every episode's record, one JSON line each, to ``<entry>.episodes.jsonl``); the
-    run's parts are removed last."""
+    run's parts are removed last. ``privileged`` marks a reference that reads the
+    simulator's state (ranked apart from the policies that do not)."""
     import shutil
     from importlib.metadata import version
 
@@ -328,6 +330,7 @@ def write_results(spec: BenchmarkSpec, policy: str, group: str | None, seeds: li
         "entry": path.stem,
         "policy": policy,
         "group": group,
+        "privileged": privileged,
         "versions": {"softgrasp-gym": version("softgrasp-gym"), "mujoco": version("mujoco")},
         "commit": git_commit(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -380,7 +383,7 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     results = run_chunks(_run_chunk, (policy, spec.env_id, spec.options, spec.root_seed, predictor, trust_pickle),
                          chunks, headers, path, resume=resume, backend=backend, workers=workers, address=address,
                          progress=progress, desc=f"{spec.task} {entry}")
-    write_results(spec, loaded.name, group, seeds, results, path)
+    write_results(spec, loaded.name, group, seeds, results, path, privileged=loaded.privileged)
     return path
 
 
@@ -401,6 +404,16 @@ class Table:
 
     spec: BenchmarkSpec
     docs: tuple[dict[str, Any], ...]
+
+    @property
+    def ranked(self) -> tuple[dict[str, Any], ...]:
+        """The entries that see only what a real hand senses, in rank order."""
+        return tuple(d for d in self.docs if not d.get("privileged", False))
+
+    @property
+    def references(self) -> tuple[dict[str, Any], ...]:
+        """The privileged references (they read the simulator's state), in order, not ranked."""
+        return tuple(d for d in self.docs if d.get("privileged", False))
 
     def groups(self) -> dict[str, tuple[int, dict[str, tuple[float, float] | None]]]:
         """Group name -> (entries, metric -> (mean, sd) of the entries' values; sd 0 for one
@@ -443,7 +456,7 @@ def load_tables(root: str | pathlib.Path = "leaderboards") -> list[Table]:
             validate_results(doc, spec, str(path))
             docs.append(doc)
         sign = -1.0 if next(m for m in spec.metrics if m.name == spec.primary).direction == "higher" else 1.0
-        docs.sort(key=lambda d: (np.inf if d["metrics"][spec.primary]["value"] is None
+        docs.sort(key=lambda d: (d.get("privileged", False), np.inf if d["metrics"][spec.primary]["value"] is None
                                  else sign * d["metrics"][spec.primary]["value"], d["entry"]))
         tables.append(Table(spec, tuple(docs)))
     return tables
@@ -465,9 +478,13 @@ def render_markdown(tables: list[Table]) -> str:
                   f"objects `{spec.object_split['name']}`, ranked by {spec.primary})", ""]
         lines.append("| rank | entry | policy | " + " | ".join(f"{n} {arrows[n]}" for n in names) + " | episodes | commit |")
         lines.append("|" + "---|" * (len(names) + 5))
-        for rank, doc in enumerate(table.docs, 1):
+        for rank, doc in [*enumerate(table.ranked, 1), *(("ref", doc) for doc in table.references)]:
             cells = " | ".join(fmt_metric(doc["metrics"][n], doc["episodes"]) for n in names)
             lines.append(f"| {rank} | {doc['entry']} | `{doc['policy']}` | {cells} | {doc['episodes']} | {doc['commit'][:8]} |")
+        if table.references:
+            lines += ["", "Rows marked `ref` are privileged references: they read the simulator's state (the "
+                      "disturbance's start, the labelled slip onset), so they are ceilings, not ranked with the "
+                      "entries that sense only the glove."]
         groups = table.groups()
         if groups:
             lines += ["", "Groups (entries of one method over training seeds): mean +- sd of the entries' values.", "",

@@ -78,10 +78,11 @@ def entries_table(table: Table) -> list[str]:
     lines = ['<div class="scroll">', '<table class="sortable" id="entries">', "<thead><tr>"]
     lines += [f'<th scope="col" data-type="{kind}">{_e(name)}</th>' for name, kind in headers]
     lines += ["</tr></thead>", "<tbody>"]
-    for rank, doc in enumerate(table.docs, 1):
+    for rank, doc in [*enumerate(table.ranked, 1), *(("ref", doc) for doc in table.references)]:
         versions = f"{doc['versions']['softgrasp-gym']} / MuJoCo {doc['versions']['mujoco']}"
         cells = [
-            _cell(str(rank), rank, number=True),
+            _cell(str(rank), rank if rank != "ref" else len(table.docs) + 1, number=True,
+                  title="privileged reference, not ranked" if rank == "ref" else None),
             _cell(_e(doc["entry"]), doc["entry"]),
             _cell(f"<code>{_e(doc['policy'])}</code>", doc["policy"]),
             _cell(_e(doc["group"] or ""), doc["group"] or ""),
@@ -173,7 +174,7 @@ def index_page(tables: list[Table]) -> str:
     rows = []
     for table in tables:
         spec, href = table.spec, urllib.parse.quote(f"{table.spec.task}.html")
-        best = table.docs[0] if table.docs else None
+        best = table.ranked[0] if table.ranked else None
         leader = f"{_e(best['entry'])} ({fmt_metric(best['metrics'][spec.primary])})" if best else ""
         rows.append(f'<tr><td><a href="{href}">{_e(spec.task)}</a></td><td><code>{_e(spec.env_id)}</code></td>'
                     f'<td class="number">v{spec.spec_version}</td><td class="number">{spec.episodes}</td>'

@@ -183,3 +183,19 @@ def test_a_failed_run_writes_no_results(root):
     with pytest.raises(ValueError, match="entry name"):
         leaderboard.run_entry(TASK, "../x", "no_reaction", root=root, episodes=1)
     assert not (root / "results").exists()
+
+
+def test_privileged_references_are_listed_apart_and_not_ranked(root):
+    spec = load_spec(TASK, root)
+    folder = root / "results" / TASK
+    folder.mkdir(parents=True)
+    for entry, success, privileged in (("learner", 0.6, False), ("ceiling", 0.9, True), ("fixed", 0.5, False)):
+        doc = results(spec, entry, success)
+        doc["privileged"] = privileged
+        (folder / f"{entry}.json").write_text(json.dumps(doc))
+    text = render(root).read_text()
+    rows = [line.split(" | ") for line in text.splitlines() if line.startswith("| ") and line[2:5] in ("1 |", "2 |", "ref")]
+    assert [(row[0], row[1]) for row in rows] == [("| 1", "learner"), ("| 2", "fixed"), ("| ref", "ceiling")]
+    assert "privileged references" in text
+    table = next(t for t in leaderboard.load_tables(root) if t.spec.task == TASK)
+    assert [d["entry"] for d in table.ranked] == ["learner", "fixed"] and [d["entry"] for d in table.references] == ["ceiling"]

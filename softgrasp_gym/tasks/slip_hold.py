@@ -62,6 +62,10 @@ class GripLimit:
     def __init__(self) -> None:
         self.fraction = GRIP_NOMINAL
 
+    def command(self, fraction: float) -> None:
+        """Set the force limit's factor for the next control period (at once)."""
+        self.fraction = fraction
+
     def apply(self, sim) -> None:
         sim.set_effort_limit(sim.effort_limit() * self.fraction)
 
@@ -70,15 +74,16 @@ class HangingLoad:
     """A scenario's payload in SlipHold: a load hangs from the object from ``delay`` after
     the hand-over."""
 
-    def __init__(self, mass: float, delay: float) -> None:
+    def __init__(self, mass: float, delay: float, ramp: float = LOAD_RAMP) -> None:
         self.mass = mass
         self.delay = delay
+        self.ramp = ramp
         self.start: float | None = None  # sim time of the hand-over
 
     def apply(self, sim) -> None:
         if self.start is None:
             return
-        progress = np.clip((sim.time - self.start - self.delay) / LOAD_RAMP, 0.0, 1.0)
+        progress = np.clip((sim.time - self.start - self.delay) / self.ramp, 0.0, 1.0)
         sim.apply_object_force(np.array([0.0, 0.0, -9.81 * self.mass * progress]))
 
 
@@ -159,6 +164,10 @@ class SlipHold(Task):
         "scenario_spec": DEFAULT_SCENARIO_SPEC,
     }
     payload_at_reset = False  # a scenario's added mass hangs on after the hand-over instead
+    episode_steps = EPISODE_STEPS
+    load_delay = LOAD_DELAY
+    load_ramp = LOAD_RAMP
+    lost_distance = LOST_DISTANCE
 
     # -- spaces -------------------------------------------------------------------------
     def action_space(self) -> spaces.Box:
@@ -202,12 +211,12 @@ class SlipHold(Task):
 
     def start(self, rng: np.random.Generator) -> None:
         self._fragile = bool(rng.random() < FRAGILE_PROBABILITY)
-        self._grip = GripLimit()
+        self._grip = self.make_grip()
         self._tilt = np.zeros(2)
         load = None
         if self.scenario.added_mass is not None:
-            delay = float(rng.uniform(*LOAD_DELAY))
-            load = HangingLoad(self.scenario.added_mass, delay)
+            delay = float(rng.uniform(*self.load_delay))
+            load = HangingLoad(self.scenario.added_mass, delay, self.load_ramp)
             self.episode["scenario_params"]["load_delay"] = delay
             self.sim.perturbations.append(load)
         self.sim.perturbations.append(self._grip)  # last: scales whatever limit is set
@@ -245,7 +254,7 @@ class SlipHold(Task):
         self._dropped = self._crushed = self._success = False
 
     def before_step(self, action: np.ndarray) -> float:
-        self._grip.fraction = GRIP_NOMINAL + GRIP_SPAN * float(action[0])
+        self._grip.command(GRIP_NOMINAL + GRIP_SPAN * float(action[0]))
         rate = action[1:3] * TILT_SPEED * self.control_dt
         new_tilt = np.clip(self._tilt + rate, -MAX_TILT, MAX_TILT)
         rate, self._tilt = new_tilt - self._tilt, new_tilt
@@ -263,13 +272,13 @@ class SlipHold(Task):
         touching, on_table = self.sim.contacts()
         slip = float(np.linalg.norm(self.sim.object_in_palm() - self._reference))
         self._max_slip = max(self._max_slip, slip)
-        dropped = not touching.any() or on_table or slip > LOST_DISTANCE
+        dropped = not touching.any() or on_table or slip > self.lost_distance
         force = self.sim.hand_normal_force()
         self._max_force = max(self._max_force, force)
-        crushed = self._fragile and force > CRUSH_FORCE and not dropped
+        crushed = self._fragile and self.crushes(force) and not dropped
         effort = self.sim.effort() / self.sim.max_force()
         self._effort_sum += effort
-        success = not (dropped or crushed) and self._steps >= EPISODE_STEPS
+        success = not (dropped or crushed) and self._steps >= self.episode_steps
         self._dropped, self._crushed, self._success = dropped, crushed, success
         terms = {
             "hold": rewards.hold(not dropped),
@@ -278,6 +287,14 @@ class SlipHold(Task):
             "crush": rewards.crush(crushed),
         }
         return terms, bool(dropped or crushed or success), self._task_info(force, effort)
+
+    def make_grip(self) -> GripLimit:
+        """The episode's grip perturbation."""
+        return GripLimit()
+
+    def crushes(self, force: float) -> bool:
+        """Whether a fragile object breaks under this step's total hand normal force (N)."""
+        return force > CRUSH_FORCE
 
     def _task_info(self, force: float, effort: float) -> dict[str, Any]:
         return {
