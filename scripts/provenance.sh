@@ -1,4 +1,4 @@
-# Sourced by the scripts that make committed results (scripts/predictors_v1.sh,
+# Sourced by the scripts that make committed results (scripts/predictors_v1.sh, sliphold_v2_leaderboard.sh,
 # scripts/arapi_classifiers_v1.sh): refuse a dirty tree, check that softgrasp_gym is imported
 # from this checkout, and log each command with its wall time and commit to $LOG.
 # Needs LOG set before sourcing; sets COMMIT.
