@@ -29,6 +29,7 @@ from softgrasp_gym.controllers.wrist import WORKSPACE_HIGH, WORKSPACE_LOW, move_
 from softgrasp_gym.models.objects import OBJECTS
 from softgrasp_gym.models.scene import SINGLE_HAND, Manipulator
 from softgrasp_gym.physics.labels import GraspLabeler
+from softgrasp_gym.physics.primitive_labels import PrimitiveLabeler
 from softgrasp_gym.physics.scenarios import draw_scenario
 from softgrasp_gym.physics.slip import SlipVibration
 from softgrasp_gym.sim import GraspSimulation, ObjectPlacement
@@ -83,6 +84,7 @@ class Task:
         self.control_dt = self.sim.control_dt
         self.n_imu = len(self.sim.compiled(options.objects[0]).blueprint.imu_sites)
         self.labeler = GraspLabeler(options.labels)
+        self.primitive_labeler = PrimitiveLabeler()
         self.labels: dict[str, Any] = {}
         self.episode: dict[str, Any] = {}
         self.scenario = None
@@ -123,6 +125,7 @@ class Task:
         self.sim.reset(rng, [placement], {SINGLE_HAND: (wrist["wrist_pos"], wrist["wrist_quat"])})
         set_up_perturbations(self.sim, scenario, options, rng)
         self.labeler.reset()
+        self.primitive_labeler.reset()
         self.labels = self.labeler.update(self.sim)
         self.scenario = scenario
         self.episode = {
@@ -183,6 +186,6 @@ class Task:
             "scenario_params": dict(self.episode["scenario_params"]),  # infos share nothing
             "time": self.sim.time,
             "imu_clean": self.sim.glove.clean.copy(),
-            "labels": dict(self.labels),
+            "labels": {**self.labels, "action_primitive": self.primitive_labeler.update(self.sim)},
             **extra,
         }

@@ -36,6 +36,7 @@ from softgrasp_gym.controllers.wrist import (
 from softgrasp_gym.models.mounts import ArmMount
 from softgrasp_gym.models.scene import Manipulator, SceneBlueprint
 from softgrasp_gym.physics.labels import GraspLabeler
+from softgrasp_gym.physics.primitive_labels import PrimitiveLabeler
 from softgrasp_gym.physics.scenarios import LiftOffClock, ScenarioSpec
 from softgrasp_gym.sim import GraspSimulation, ObjectPlacement, PhysicsError
 from softgrasp_gym.tasks import rewards
@@ -224,7 +225,9 @@ class DualArmRecovery:
     Info: ``object``, ``mass``, ``friction``, ``scenario``, ``scenario_params``, ``grasp``,
     ``draws``, ``lifted_at_start``, ``time`` (s since the reset's settle, as every task),
     ``imu_clean`` (the holder's noise-free sample), ``labels`` (the holder's ground truth:
-    ``phase``, ``slipping``, ``slip_onset``, ``drop_time``, ``slip_direction``),
+    ``phase``, ``slipping``, ``slip_onset``, ``drop_time``, ``slip_direction``,
+    ``action_primitive``; and the helper's ``helper_action_primitive``: DeepDynamicHand
+    primitives, :mod:`softgrasp_gym.physics.primitive_labels`),
     ``reward_terms``, ``held_by`` (``"holder"``, ``"helper"``, ``"both"`` or ``None``),
     ``palm_force`` (N), ``away`` (m), ``intervened`` (the helper's palm went 5 cm from
     home), ``helper_contact_time`` (s, the helper's first touch of the object, ``None``
@@ -273,6 +276,7 @@ class DualArmRecovery:
         self.n_imu = len(compiled.blueprint.manipulator(HOLDER).imu_sites)
         self.palm_offset = _palm_offset(compiled.model, compiled.blueprint.manipulator(HELPER))
         self.labeler = GraspLabeler(options.labels)
+        self.primitive_labelers = {hand: PrimitiveLabeler(hand=hand) for hand in AGENTS}
         self.labels: dict[str, Any] = {}
         self.episode: dict[str, Any] = {}
         self.scenario = None
@@ -340,6 +344,8 @@ class DualArmRecovery:
         self.sim.reset(rng, [ObjectPlacement(object_name, mass, friction, yaw=yaw)], {HOLDER: wrist, HELPER: home})
         set_up_perturbations(self.sim, scenario, options, rng)  # on the holder's grasp (DualArmSimulation)
         self.labeler.reset()
+        for labeler in self.primitive_labelers.values():
+            labeler.reset()
         self.labels = self.labeler.update(self.sim)
         self.scenario = scenario
         self.episode = {
@@ -546,7 +552,11 @@ class DualArmRecovery:
             "scenario_params": dict(self.episode["scenario_params"]),  # infos share nothing
             "time": self.sim.time,
             "imu_clean": self.sim.gloves[HOLDER].clean.copy(),
-            "labels": dict(self.labels),
+            "labels": {
+                **self.labels,
+                "action_primitive": self.primitive_labelers[HOLDER].update(self.sim),
+                "helper_action_primitive": self.primitive_labelers[HELPER].update(self.sim),
+            },
             **extra,
         }
 

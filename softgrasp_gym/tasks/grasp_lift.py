@@ -61,14 +61,17 @@ class GraspLift(Task):
     Info: ``object``, ``mass``, ``friction``, ``scenario`` and ``scenario_params``, ``time``
     (s, exact time of the latest IMU sample), ``imu_clean`` (noise-free ``(n_imu, 6)``
     sample), ``labels`` (ground truth from the simulation: ``phase``, ``slipping``,
-    ``slip_onset``, ``drop_time``, ``slip_direction``), ``reward_terms``, ``lift_height``
+    ``slip_onset``, ``drop_time``, ``slip_direction``, and ``action_primitive``, the
+    DeepDynamicHand primitive: ``rest``, ``approach``, ``close``, ``slide``, ``flip`` or
+    ``edge``, :mod:`softgrasp_gym.physics.primitive_labels`), ``reward_terms``, ``lift_height``
     (m), ``held_time`` (s), ``max_slip`` (mm of object motion in the palm frame since it
     was first lifted), ``dropped``, ``is_success``.
 
     Version history:
         v0: first release (MuJoCo 4.0, 70 Hz control, 7 substeps, 20 ms contacts; unreleased
             changes before 0.1.0 stay in v0). The ``mount`` option (arms) came later without
-            changing ``mount="floating"`` trajectories (bit-identical).
+            changing ``mount="floating"`` trajectories (bit-identical), as did
+            ``labels["action_primitive"]`` (every task's trajectories bit-identical).
         v1: physics v1 (``physics="v1"``, :mod:`softgrasp_gym.physics.versions`): the
             SoftHand's drive resists being backdriven, the pads' friction rises with the
             sliding speed, 4 substeps without a noslip pass, the implicit integrator.

@@ -79,8 +79,9 @@ class PrimitiveSelect(ChapterTask):
         ``truncated`` at 1400 steps (20 s) or on a physics error.
 
     Info: ``object``, ``mass``, ``friction``, ``scenario``, ``scenario_params``, ``time``,
-    ``imu_clean``, ``labels``, ``reward_terms``, ``configuration`` (yaw, error, label),
-    ``primitive``, ``grasp_phase``, ``detected`` (whether the glove felt the contact),
+    ``imu_clean``, ``labels`` (as GraspLift-v0, ``action_primitive`` included: the
+    DeepDynamicHand primitive the hand executes, not the chosen approach primitive),
+    ``reward_terms``, ``configuration`` (yaw, error, label), ``primitive``, ``grasp_phase``, ``detected`` (whether the glove felt the contact),
     ``detection_step``, ``adaptation`` (index of the covariation choice, or None),
     ``held_time``, ``dropped``, ``unavailable``, ``is_success``.
 
@@ -145,6 +146,7 @@ class PrimitiveSelect(ChapterTask):
             vibration.reset(self._rng)
             self.sim.perturbations.append(vibration)
         self.labeler.reset()
+        self.primitive_labeler.reset()
         self.labels = self.labeler.update(self.sim)
         if p.reaction == "covariation":
             self._chooser = CovariationChooser(self.sim.blueprint.hand.name, p.name, self.control_dt)

@@ -66,7 +66,8 @@ class ReactiveAdapt(ChapterTask):
         ``terminated`` on success, on a drop or when the object leaves the table;
         ``truncated`` at 1100 steps or on a physics error.
 
-    Info: as PrimitiveSelect-v0 (``configuration``, ``primitive``, ``grasp_phase``,
+    Info: as PrimitiveSelect-v0 (``labels`` with ``action_primitive``, ``configuration``,
+    ``primitive``, ``grasp_phase``,
     ``detected``, ``detection_step``, ``held_time``, ``dropped``, ``is_success``), plus
     ``adaptation`` (the move, m), ``draws`` and ``reset_steps``.
 
