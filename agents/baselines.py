@@ -163,7 +163,9 @@ class PredictorTrigger:
 
     The predictor is fed the newest IMU sample of each observation, restarted at every
     ``episode_start`` (as :class:`~softgrasp_gym.wrappers.FailurePredictorObservation`
-    does, so both see the same numbers), one batched forward pass per call.
+    does, so both see the same numbers), one batched forward pass per call. With ``prime``
+    (for envs whose ``prime_predictors`` is true, SlipHold-v2) it is primed at each
+    ``episode_start`` with that observation's ``"imu"`` window, the pre-roll samples.
 
     Args:
         action_space: the env's (SlipHold-v0's) action space.
@@ -171,11 +173,12 @@ class PredictorTrigger:
         predictor: pretrained name, checkpoint directory or ``(model, config)``.
         squeeze: grip action after the trigger, in [-1, 1].
         mode, k, inference_rate: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
+        prime: prime the predictor at ``episode_start`` with ``obs["imu"]``.
     """
 
 
     def __init__(self, action_space: spaces.Space, n_envs: int = 1, predictor: Any = None, *, squeeze: float = 1.0,
-                 mode: str = "windowed", k: int = 5, inference_rate: float = 5.0) -> None:
+                 mode: str = "windowed", k: int = 5, inference_rate: float = 5.0, prime: bool = False) -> None:
         from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR, PredictorFeatures
 
         check_action_space(action_space, "PredictorTrigger")
@@ -183,6 +186,7 @@ class PredictorTrigger:
             raise ValueError(f"squeeze must be in [-1, 1], got {squeeze!r}")
         self.action_space = action_space
         self.squeeze = float(squeeze)
+        self.prime = bool(prime)
         self.features = PredictorFeatures(
             DEFAULT_PREDICTOR if predictor is None else predictor, n_envs, mode=mode, k=k, inference_rate=inference_rate
         )
@@ -197,7 +201,8 @@ class PredictorTrigger:
         if not starts.all():
             self.features.push(np.asarray(obs["imu"])[:, -1])
         if starts.any():
-            self.features.reset(np.flatnonzero(starts))
+            idx = np.flatnonzero(starts)
+            self.features.reset(idx, history=np.asarray(obs["imu"])[idx] if self.prime else None)
         actions = np.zeros((n, *ACTION_SHAPE), dtype=np.float32)
         actions[:, GRIP] = np.where(self.features.triggered, self.squeeze, 0.0)
         return actions, state

@@ -64,7 +64,7 @@ def _setup(observation: Any, where: str) -> ObservationSetup:
     return ObservationSetup(**observation)
 
 
-def _baseline(spec: str, space: gym.Space, seed: int, predictor: str | None) -> LoadedPolicy:
+def _baseline(spec: str, space: gym.Space, seed: int, predictor: str | None, prime: bool = False) -> LoadedPolicy:
     if spec == "random":
         return LoadedPolicy(baselines.RandomPolicy(space, seed), ObservationSetup(), spec)
     if spec == "no_reaction":
@@ -80,7 +80,7 @@ def _baseline(spec: str, space: gym.Space, seed: int, predictor: str | None) -> 
     from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR
 
     name = f"{spec} ({predictor or DEFAULT_PREDICTOR})"
-    return LoadedPolicy(baselines.PredictorTrigger(space, 1, predictor), ObservationSetup(), name)
+    return LoadedPolicy(baselines.PredictorTrigger(space, 1, predictor, prime=prime), ObservationSetup(), name)
 
 
 def _trained(spec: str, trust_pickle: bool) -> tuple[Any, str, ObservationSetup, str]:
@@ -118,7 +118,8 @@ def load_policy(spec: str, env_id: str, env_options: dict[str, Any], seed: int =
     if spec in BASELINES:
         probe = gym.make(env_id, **env_options)
         try:
-            return _baseline(spec, probe.action_space, seed, predictor)
+            prime = bool(getattr(probe.unwrapped, "prime_predictors", False))  # SlipHold-v2's pre-roll window
+            return _baseline(spec, probe.action_space, seed, predictor, prime)
         finally:
             probe.close()
     policy, trained_on, setup, name = _trained(spec, trust_pickle)

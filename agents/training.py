@@ -65,6 +65,10 @@ class ObservationSetup:
         imu_window: observe the last ``k`` IMU samples (:class:`~softgrasp_gym.wrappers.IMUWindow`).
         predictor: add :class:`~softgrasp_gym.wrappers.FailurePredictorObservation`
             features from this predictor (a pretrained name or checkpoint directory).
+
+    On an env that primes its predictors (``prime_predictors``, SlipHold-v2) the predictor
+    wrapper goes inside the ``IMUWindow``, so it is primed with the env's full reset window;
+    it reads only ``obs["imu"][-1]`` per step, so the order leaves the features unchanged.
     """
 
     imu_window: int | None = None
@@ -74,24 +78,38 @@ class ObservationSetup:
         """Wrap one env (with ``predictor=False`` the predictor is left to a vector wrapper)."""
         from softgrasp_gym.wrappers import IMUWindow
 
-        if self.imu_window is not None:
-            env = IMUWindow(env, self.imu_window)
+        inside = outside = False
         if predictor and self.predictor is not None:
             from softgrasp_gym.wrappers import FailurePredictorObservation
+            from softgrasp_gym.wrappers.predictor import primes_predictors
 
+            inside = primes_predictors(env)
+            outside = not inside
+        if inside:
+            env = FailurePredictorObservation(env, self.predictor)
+        if self.imu_window is not None:
+            env = IMUWindow(env, self.imu_window)
+        if outside:
             env = FailurePredictorObservation(env, self.predictor)
         return env
 
     def make_vec(self, env_id: str, n_envs: int, seed: int, env_options: dict[str, Any]):
-        """A seeded ``DummyVecEnv`` with these wrappers (the predictor batched over it)."""
+        """A seeded ``DummyVecEnv`` with these wrappers (the predictor batched over it, or per env
+        inside the ``IMUWindow`` on envs that prime their predictors)."""
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv
 
+        def wrap(env: gym.Env) -> gym.Env:
+            if self.predictor is None:
+                return self.wrap(env, predictor=False)
+            from softgrasp_gym.wrappers.predictor import primes_predictors
+
+            return self.wrap(env, predictor=primes_predictors(env))
+
         venv = make_vec_env(
-            env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=DummyVecEnv,
-            wrapper_class=lambda env: self.wrap(env, predictor=False),
+            env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=DummyVecEnv, wrapper_class=wrap,
         )
-        if self.predictor is not None:
+        if self.predictor is not None and not any(venv.get_attr("prime_predictors")):
             from softgrasp_gym.wrappers import VecFailurePredictor
 
             venv = VecFailurePredictor(venv, self.predictor)

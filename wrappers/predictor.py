@@ -3,8 +3,14 @@
 The predictor runs online as on the real glove (:class:`~softgrasp_gym.predictor.OnlinePredictor`,
 the paper's 5 Hz FIFO and ``k``-in-a-row trigger): at every step it is fed the newest sample
 of the policy's (noisy) observation, ``obs["imu"][-1]``; at reset it is restarted (zero FIFO)
-and fed nothing, so each episode is predicted from its first step on. Before the first
-decision the class probabilities read "success" with certainty (no evidence of a slip).
+and fed nothing, so each episode is predicted from its first step on. An env whose
+``prime_predictors`` is true (SlipHold-v2: :attr:`SoftGraspEnv.prime_predictors
+<softgrasp_gym.envs.adapter.SoftGraspEnv.prime_predictors>`) instead has its predictor
+primed at reset with the reset observation's ``"imu"`` window, the pre-roll samples
+(:meth:`~softgrasp_gym.predictor.OnlinePredictor.prime`): the wrapper must then see the
+env's full window (wrap it inside an :class:`~softgrasp_gym.wrappers.IMUWindow`). Before
+the first decision the class probabilities read "success" with certainty (no evidence of
+a slip).
 
 * :class:`FailurePredictorObservation`: adds ``failure_probs`` (class probabilities,
   ``(n_classes,)``), ``failure_trigger`` (1 once the trigger fired this episode) and
@@ -43,6 +49,27 @@ from softgrasp_gym.wrappers.sensors import _imu_space
 DEFAULT_PREDICTOR = "softhand-averta17-gru1"
 MAX_TIME_SINCE_TRIGGER = 10.0  # s, cap of the ``time_since_trigger`` feature
 FEATURE_KEYS = ("failure_probs", "failure_trigger", "time_since_trigger")
+PRIME_ATTR = "prime_predictors"
+
+
+def primes_predictors(env: gym.Env) -> bool:
+    """Whether ``env`` asks for predictors primed with its reset window (``prime_predictors``)."""
+    return bool(getattr(env.unwrapped, PRIME_ATTR, False))
+
+
+def _sb3_primes(venv) -> np.ndarray:
+    """``(num_envs,)`` bool: which envs of an SB3 ``VecEnv`` ask for priming."""
+    if not venv.has_attr(PRIME_ATTR):
+        return np.zeros(venv.num_envs, dtype=bool)
+    return np.array(venv.get_attr(PRIME_ATTR), dtype=bool)
+
+
+def _vector_primes(env: gym.vector.VectorEnv) -> np.ndarray:
+    """``(num_envs,)`` bool: which sub-envs of a Gymnasium ``VectorEnv`` ask for priming."""
+    call = getattr(env.unwrapped, "call", None)  # Sync/AsyncVectorEnv; asked so no worker raises
+    if call is None or not all(call("has_wrapper_attr", PRIME_ATTR)):
+        return np.zeros(env.num_envs, dtype=bool)
+    return np.array(call(PRIME_ATTR), dtype=bool)
 
 
 def resolve_predictor(predictor: Any) -> tuple[Any, dict[str, Any]]:
@@ -101,14 +128,27 @@ class PredictorFeatures:
         if space.shape[1] != self.n_imu:
             raise ValueError(f"the predictor expects {self.n_imu} IMUs but the env observes {space.shape[1]}")
 
-    def reset(self, indices: Any = None) -> None:
+    def reset(self, indices: Any = None, history: Any = None) -> None:
+        """Restart ``indices`` (all when ``None``); with ``history``, ``(len(indices), T, n_imu, 6)``
+        oldest first, prime them with it (:meth:`OnlinePredictor.prime`)."""
         idx = np.arange(self.n_envs) if indices is None else np.asarray(indices, dtype=np.int64)
         self.online.reset(idx)
+        if history is not None:
+            self.online.prime(idx, history)
         self.probs[idx] = 0.0
         self.probs[idx, self.success] = 1.0
         self.triggered[idx] = False
         self.trigger_class[idx] = -1
         self.since[idx] = 0.0
+
+    def restart(self, indices: Any, windows: Any, prime: np.ndarray) -> None:
+        """Restart ``indices``, priming those flagged in ``prime`` (``(n_envs,)`` bool) with their
+        rows of ``windows`` (the batched reset observation's ``"imu"``, ``(n_envs, T, n_imu, 6)``)."""
+        idx = np.asarray(indices, dtype=np.int64).reshape(-1)
+        primed = prime[idx]
+        self.reset(idx[~primed])
+        if primed.any():
+            self.reset(idx[primed], history=np.asarray(windows)[idx[primed]])
 
     def push(self, samples: np.ndarray) -> np.ndarray:
         """Feed one sample per env (``(n_envs, n_imu, 6)``); return this push's trigger flags."""
@@ -155,7 +195,8 @@ class FailurePredictorObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
     Observation space: the env's ``Dict`` plus ``failure_probs`` ``Box(0, 1, (n_classes,))``,
     ``failure_trigger`` ``Box(0, 1, (1,))`` and ``time_since_trigger`` ``Box(0, 10, (1,))``
     (s), all float32. ``info["predictor"]``: ``probs``, ``risk``, ``triggered``,
-    ``trigger_class``.
+    ``trigger_class``. On an env with ``prime_predictors`` the predictor is primed at reset
+    with the reset observation's ``"imu"`` window.
 
     Args:
         env: env with a ``Dict`` observation holding ``"imu"`` ``(window, n_imu, 6)``.
@@ -178,13 +219,14 @@ class FailurePredictorObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if clash:
             raise ValueError(f"the observation already has {clash}: wrap with one predictor observation only")
         self.observation_space = spaces.Dict({**env.observation_space.spaces, **self.predictor.spaces()})
+        self.prime = primes_predictors(env)
 
     def _augment(self, obs: dict[str, Any]) -> dict[str, Any]:
         return {**obs, **{key: value[0] for key, value in self.predictor.features().items()}}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
-        self.predictor.reset()
+        self.predictor.reset(history=np.asarray(obs["imu"])[None] if self.prime else None)
         return self._augment(obs), {**info, "predictor": self.predictor.info(0)}
 
     def step(self, action):
@@ -219,6 +261,8 @@ class FailurePredictorReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         potential: potential-based shaping (default) or a plain per-step risk penalty.
         gamma: the learner's discount, for the potential-based form.
         mode, k, inference_rate: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
+
+    Its own predictor is primed as :class:`FailurePredictorObservation`'s.
     """
 
     def __init__(self, env: gym.Env, predictor: Any = None, *, weight: float = 1.0, potential: bool = True,
@@ -236,12 +280,13 @@ class FailurePredictorReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
                 DEFAULT_PREDICTOR if predictor is None else predictor, 1, mode=mode, k=k, inference_rate=inference_rate
             )
             self.predictor.check_env_space(_imu_space(env))
+        self.prime = primes_predictors(env)
         self._risk = 0.0
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
         if self.predictor is not None:
-            self.predictor.reset()
+            self.predictor.reset(history=np.asarray(obs["imu"])[None] if self.prime else None)
         self._risk = 0.0
         return obs, info
 
@@ -274,6 +319,9 @@ class VecFailurePredictor(_vec_env_wrapper()):
         reward: add the :class:`FailurePredictorReward` term (``weight``, ``potential``,
             ``gamma`` as there); the shaped term is in ``infos[i]["reward_terms"]["predictor"]``.
         mode, k, inference_rate: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
+
+    Sub-envs with ``prime_predictors`` (``venv.get_attr``) are primed with their reset
+    observation's ``"imu"`` window, at :meth:`reset` and at SB3's auto-resets.
     """
 
     def __init__(self, venv, predictor: Any = DEFAULT_PREDICTOR, *, observation: bool = True, reward: bool = False,
@@ -292,6 +340,7 @@ class VecFailurePredictor(_vec_env_wrapper()):
         super().__init__(venv, observation_space=space)
         self.observation, self.reward = observation, reward
         self.weight, self.potential, self.gamma = float(weight), bool(potential), float(gamma)
+        self.prime = _sb3_primes(venv)
         self._risk = np.zeros(venv.num_envs)
 
     def _augment(self, obs: dict[str, np.ndarray], features: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -299,7 +348,7 @@ class VecFailurePredictor(_vec_env_wrapper()):
 
     def reset(self):
         obs = self.venv.reset()
-        self.predictor.reset()
+        self.predictor.restart(np.arange(self.num_envs), obs["imu"], self.prime)
         self._risk[:] = 0.0
         return self._augment(obs, self.predictor.features())
 
@@ -325,8 +374,8 @@ class VecFailurePredictor(_vec_env_wrapper()):
                 info["reward_terms"] = {**info.get("reward_terms", {}), "predictor": term}
         self._risk = risk.copy()
         done_idx = np.flatnonzero(dones)
-        if done_idx.size:
-            self.predictor.reset(done_idx)
+        if done_idx.size:  # obs[i] is already the next episode's first observation
+            self.predictor.restart(done_idx, obs["imu"], self.prime)
             self._risk[done_idx] = 0.0
         return self._augment(obs, self.predictor.features()), rewards.astype(np.float32), dones, infos
 
@@ -338,7 +387,9 @@ class VectorFailurePredictor(gym.vector.VectorWrapper):
     (up to float rounding of batched matrix products), in any of Gymnasium's autoreset modes:
     ``NEXT_STEP`` (a sub-env's reset step restarts its predictor and adds no shaping term),
     ``SAME_STEP`` (``infos["final_obs"]`` gets the features of the last step) and ``DISABLED``
-    (``reset(options={"reset_mask": m})`` restarts the masked predictors).
+    (``reset(options={"reset_mask": m})`` restarts the masked predictors). Sub-envs with
+    ``prime_predictors`` are primed at each restart with the new episode's first ``"imu"``
+    window.
 
     ``infos["predictor"]`` holds the batched ``probs``, ``risk``, ``triggered`` and
     ``trigger_class``; the shaped term is ``infos["reward_terms"]["predictor"]``.
@@ -373,6 +424,7 @@ class VectorFailurePredictor(gym.vector.VectorWrapper):
             self.observation_space = batch_space(self.single_observation_space, env.num_envs)
         self.observation, self.reward = observation, reward
         self.weight, self.potential, self.gamma = float(weight), bool(potential), float(gamma)
+        self.prime = _vector_primes(env)
         self._risk = np.zeros(env.num_envs)
         self._restart = np.zeros(env.num_envs, dtype=bool)  # NEXT_STEP: reset by the coming step
 
@@ -391,7 +443,7 @@ class VectorFailurePredictor(gym.vector.VectorWrapper):
         mask = (options or {}).get("reset_mask")  # read first: the vector env pops it
         obs, infos = self.env.reset(seed=seed, options=options)
         idx = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
-        self.predictor.reset(idx)
+        self.predictor.restart(idx, obs["imu"], self.prime)
         self._risk[idx] = 0.0
         self._restart[idx] = False
         return self._augment(obs), self._info(infos)
@@ -408,7 +460,8 @@ class VectorFailurePredictor(gym.vector.VectorWrapper):
                 newest[i] = infos["final_obs"][i]["imu"][-1]
         self.predictor.push(newest)
         restarted = np.flatnonzero(self._restart)
-        self.predictor.reset(restarted)  # a NEXT_STEP reset step: the per-env wrappers push nothing
+        # a NEXT_STEP reset step: the per-env wrappers push nothing, obs is the first observation
+        self.predictor.restart(restarted, obs["imu"], self.prime)
         risk = self.predictor.risk()
         live = ~self._restart
         rewards = np.asarray(rewards, dtype=np.float64).copy()
@@ -430,7 +483,7 @@ class VectorFailurePredictor(gym.vector.VectorWrapper):
                 final[i] = {**final[i], **{key: value[i] for key, value in features.items()}}
             infos = {**infos, "final_obs": final}
         if same_step:
-            self.predictor.reset(np.flatnonzero(done))
+            self.predictor.restart(np.flatnonzero(done), obs["imu"], self.prime)
             self._risk[done] = 0.0
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             self._restart = done.copy()

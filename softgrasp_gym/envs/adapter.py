@@ -86,6 +86,13 @@ class SoftGraspEnv(gym.Env):
         return self.task.reward_terms
 
     @property
+    def prime_predictors(self) -> bool:
+        """Whether failure predictors over this env start from the reset observation's IMU
+        window (samples of the scripted pre-roll) instead of zeros: the task's
+        ``prime_predictors`` (SlipHold-v2), else False."""
+        return bool(getattr(self.task, "prime_predictors", False))
+
+    @property
     def model(self) -> mujoco.MjModel:
         """The current episode's compiled model (one is cached per object)."""
         return self.sim.model

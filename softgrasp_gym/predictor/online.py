@@ -24,6 +24,13 @@ faster than ``N`` samples gives the same decisions in both modes (up to float ro
 near ties); one with a longer memory can differ, and then the stream is the one that
 matches how the network was trained on whole sequences.
 
+Priming (:meth:`OnlinePredictor.prime`): right after a reset, an environment's past can
+be loaded from samples recorded before the episode (SlipHold-v2's pre-roll window), so the
+first decisions see real history instead of zeros: the FIFO then holds the last
+``min(T, N)`` of the ``T`` samples (zeros before them if ``T < N``); the stream advances its
+start state through all ``T``. Priming decides nothing and keeps the sample count at 0, so
+the 5 Hz ticks still count from the first pushed sample.
+
 All environments are handled in one forward pass per :meth:`OnlinePredictor.push`
 (``samples``: ``(n_envs, n_imu, 6)``); each environment keeps its own sample count, so an
 environment reset in the middle of others infers on its own 5 Hz phase.
@@ -200,6 +207,45 @@ class OnlinePredictor:
                 for s, pad in zip(self._state, self._pad_state):
                     s[:, t_idx] = pad
 
+    def prime(self, env_indices: Sequence[int] | np.ndarray | None, history: Any) -> None:
+        """Loads ``history`` as the past of environments just reset (all when ``None``).
+
+        Windowed: the FIFO holds the last ``min(T, window)`` samples, zeros before them if
+        ``T < window``, the next push overwriting the oldest. Streaming: the start state is
+        advanced through all ``T`` samples. No decision is made and the sample count stays
+        0, so the 5 Hz ticks count from the first :meth:`push`.
+
+        Args:
+            env_indices: the environments, in the order of ``history``'s rows (distinct
+                integers, or an ``(n_envs,)`` bool mask).
+            history: ``(len(env_indices), T, n_imu, 6)`` raw IMU readings, oldest first,
+                ``T >= 1``, finite.
+
+        Raises:
+            ValueError: a wrong shape, non-finite values, or an environment that was pushed
+                samples since its reset.
+        """
+        idx = self._indices(env_indices, ordered=True)
+        x = self._check_history(history, idx.size)
+        if idx.size == 0:
+            return
+        pushed = idx[self._count[idx] != 0]
+        if pushed.size:
+            raise ValueError(f"prime right after reset(): envs {pushed.tolist()} were pushed samples since their reset")
+        t_idx = torch.as_tensor(idx, device=self._device)
+        with torch.inference_mode():
+            if self.mode == "windowed":
+                t = min(x.shape[1], self.window)
+                fifo = torch.zeros((idx.size, self.window, *self.model.sample_shape), device=self._device)
+                fifo[:, self.window - t :] = x[:, x.shape[1] - t :]
+                self._buffer[t_idx] = fifo
+                self._head[idx] = 0
+            else:
+                start = tuple(pad.repeat(1, idx.size, 1) for pad in self._pad_state)
+                _, state = self.model.forward_stateful(x, start)
+                for s, primed in zip(self._state, state):
+                    s[:, t_idx] = primed
+
     def push(self, samples: Any) -> Decisions:
         """Adds one sample per environment and runs the due inferences in one forward pass.
 
@@ -294,7 +340,25 @@ class OnlinePredictor:
             raise ValueError(f"samples must be finite (no NaN / inf); non-finite samples for envs {bad}")
         return x
 
-    def _indices(self, env_indices: Any) -> np.ndarray:
+    def _check_history(self, history: Any, n: int) -> torch.Tensor:
+        expected = f"(len(env_indices), T, n_imu, 6) = ({n}, T, {', '.join(map(str, self._sample_shape[1:]))})"
+        if isinstance(history, torch.Tensor):
+            history = history.detach().cpu().numpy()
+        try:
+            arr = np.asarray(history)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"history must be a numeric array {expected}: {exc}") from exc
+        if arr.dtype.kind not in "fiu":
+            raise ValueError(f"history must be real numbers, got dtype {arr.dtype}")
+        if arr.ndim != 4 or arr.shape[0] != n or arr.shape[1] < 1 or arr.shape[2:] != self._sample_shape[1:]:
+            raise ValueError(f"expected history {expected} with T >= 1, oldest first; got {arr.shape}")
+        finite = np.isfinite(arr).all(axis=(1, 2, 3))
+        if not finite.all():
+            raise ValueError(f"history must be finite (no NaN / inf); non-finite rows {np.flatnonzero(~finite).tolist()}")
+        return torch.from_numpy(np.ascontiguousarray(arr, dtype=np.float32)).to(self._device)
+
+    def _indices(self, env_indices: Any, ordered: bool = False) -> np.ndarray:
+        """Sorted unique indices, or with ``ordered`` the given order (no repeats allowed)."""
         if env_indices is None:
             return np.arange(self.n_envs)
         idx = np.asarray(env_indices)
@@ -305,7 +369,11 @@ class OnlinePredictor:
         idx = idx.reshape(-1)
         if idx.size and (not np.issubdtype(idx.dtype, np.integer) or idx.min() < 0 or idx.max() >= self.n_envs):
             raise ValueError(f"env_indices must be integers in [0, {self.n_envs}), got {env_indices!r}")
-        return np.unique(idx.astype(np.int64))
+        if not ordered:
+            return np.unique(idx.astype(np.int64))
+        if np.unique(idx).size != idx.size:
+            raise ValueError(f"env_indices must not repeat an env, got {env_indices!r}")
+        return idx.astype(np.int64)
 
 
 def _int(value: Any, name: str) -> int:

@@ -11,6 +11,8 @@ What changes from SlipHold-v1 (same physics v1, same spaces but a 1 s IMU window
   ``CRUSH_FORCE`` integrated over time exceeds ``CRUSH_DAMAGE`` (N s), not at one instant;
 - a longer hold (``EPISODE_STEPS_V2``) and a 70-sample (1 s) IMU window, so the pre-roll
   fills a predictor's window before the first disturbance;
+- ``prime_predictors = True``: the predictor wrappers and ``PredictorTrigger`` load that
+  pre-roll window as their predictor's past at reset, instead of a zero FIFO;
 - with ``privileged=True`` the observation also carries ``disturbance`` (started flag, s
   since it started) and ``slipping`` (the labeller's slip onset flag): what the privileged
   reference policies of the leaderboard react to.
@@ -83,6 +85,7 @@ class SlipHoldV2(SlipHold):
         **SlipHold.option_defaults, "imu_window": 70, "scenario": V2_SCENARIOS, "scenario_spec": V2_SCENARIO_SPEC,
     }
     episode_steps = EPISODE_STEPS_V2
+    prime_predictors = True
     load_delay = DISTURBANCE_DELAY
     load_ramp = LOAD_RAMP_V2
 
