@@ -1,0 +1,88 @@
+"""The online predictor's warning on a leaderboard's episodes: lead before each drop, false
+triggers on held episodes, with 95 % intervals.
+
+The nominal grip (``no_reaction``) plays every episode of the spec (its seeds, its options)
+under :class:`~softgrasp_gym.wrappers.FailurePredictorObservation`, so the predictor sees
+the failures as they happen; per episode it records the first trigger, the disturbance start
+(the privileged clock), the labelled slip onset and the drop (s after the hand-over).
+
+    python scripts/trigger_lead.py --task SlipHold-v2 --predictor softhand-averta17-v1-gru1 \
+        --out docs/leaderboard/SlipHold-v2-trigger-lead.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+import softgrasp_gym  # noqa: F401
+from softgrasp_gym.agents.evaluation import episode_seeds
+from softgrasp_gym.leaderboard import bootstrap_mean, load_spec, wilson
+from softgrasp_gym.wrappers import FailurePredictorObservation
+
+
+def play(env: gym.Env, seed: int) -> dict:
+    """One nominal-grip episode; times in s after the hand-over (None: never happened)."""
+    obs, info = env.reset(seed=seed)
+    handover = info["time"]
+    trigger = disturbance = None
+    while True:
+        obs, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+        now = info["time"] - handover
+        if trigger is None and info["predictor"]["triggered"]:
+            trigger = now
+        if disturbance is None and obs["disturbance"][0] > 0.5:
+            disturbance = now - float(obs["disturbance"][1])
+        if terminated or truncated:
+            break
+    labels = info["labels"]
+    since = lambda t: None if t is None else t - handover  # noqa: E731
+    return {"seed": seed, "scenario": info["scenario"], "object": info["object"], "dropped": info["dropped"],
+            "held": bool(info["is_success"]), "trigger": trigger, "disturbance": disturbance,
+            "slip_onset": since(labels["slip_onset"]), "drop": since(labels["drop_time"]) if info["dropped"] else None,
+            "end": info["time"] - handover}
+
+
+def summary(records: list[dict], seed: int) -> dict:
+    drops = [r for r in records if r["dropped"]]
+    held = [r for r in records if r["held"]]
+    warned = [r for r in drops if r["trigger"] is not None]
+    leads = np.array([r["end"] - r["trigger"] for r in warned])
+    false = sum(r["trigger"] is not None for r in held)
+    out = {
+        "episodes": len(records), "drops": len(drops), "held": len(held),
+        "drops_warned": {"value": len(warned) / max(len(drops), 1), "ci95": list(wilson(len(warned), len(drops))),
+                         "n": len(drops)},
+        "false_trigger_rate": {"value": false / max(len(held), 1), "ci95": list(wilson(false, len(held))), "n": len(held)},
+    }
+    if len(leads):
+        low, high = bootstrap_mean(leads, seed)
+        out["lead_s"] = {"median": float(np.median(leads)), "mean": float(leads.mean()), "ci95_mean": [low, high],
+                         "n": len(leads)}
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", default="SlipHold-v2", help="leaderboard spec (its env must take privileged=True)")
+    parser.add_argument("--predictor", required=True)
+    parser.add_argument("--out", type=pathlib.Path, required=True)
+    args = parser.parse_args()
+    spec = load_spec(args.task)
+    env = FailurePredictorObservation(gym.make(spec.env_id, **spec.options, privileged=True), args.predictor)
+    seeds = episode_seeds(spec.root_seed, spec.episodes)
+    records = [play(env, seed) for seed in tqdm(seeds, desc=f"{args.task} trigger lead", unit="episode")]
+    doc = {"task": args.task, "env_id": spec.env_id, "predictor": args.predictor, "root_seed": spec.root_seed,
+           "summary": summary(records, spec.root_seed), "records": records}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(doc, indent=1) + "\n")
+    print(json.dumps(doc["summary"], indent=1))
+
+
+if __name__ == "__main__":
+    main()
