@@ -153,6 +153,9 @@ class SlipHold(Task):
             SoftHand's drive resists being backdriven, the pads' friction rises with the
             sliding speed, 4 substeps without a noslip pass, the implicit integrator.
             Failures develop over time instead of letting go at once; same spaces and rewards.
+        v2: physics v1, a grip that slews, disturbances ramped in after a quiet hold, crush as
+            accumulated damage, a 7 s hold and a 1 s IMU window
+            (:mod:`softgrasp_gym.tasks.slip_hold_v2`).
     """
 
     reward_terms = ("hold", "effort", "drop", "crush")

@@ -1,4 +1,5 @@
-"""``softgrasp/SlipHold-v2``: SlipHold where anticipating a failure pays.
+"""``softgrasp/SlipHold-v2``: SlipHold redesigned so that anticipating a failure could pay (measured on
+the leaderboard: a reaction 0.5 s late or at the slip onset still does as well; README).
 
 What changes from SlipHold-v1 (same physics v1, same spaces but a 1 s IMU window):
 
@@ -79,7 +80,16 @@ def disturbance_start(perturbations) -> float | None:
 
 
 class SlipHoldV2(SlipHold):
-    __doc__ = SlipHold.__doc__
+    """SlipHold-v1 with a slewed grip, disturbances ramped in after a quiet hold and crush as
+    damage (see the module doc for every change and its figure).
+
+    Spaces, rewards and the episode start are SlipHold-v0's
+    (:class:`~softgrasp_gym.tasks.slip_hold.SlipHold`), except: the IMU window is 70
+    samples; an episode succeeds after 490 steps (7 s); ``info["damage"]`` (N s above the
+    crush force so far) is added; with ``privileged=True`` the observation also has
+    ``disturbance`` ``(2,)`` (1 once the first disturbance started, seconds since it, clipped
+    to 10) and ``slipping`` ``(1,)`` (the labeller's slip onset flag).
+    """
 
     option_defaults = {
         **SlipHold.option_defaults, "imu_window": 70, "scenario": V2_SCENARIOS, "scenario_spec": V2_SCENARIO_SPEC,
