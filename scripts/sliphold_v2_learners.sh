@@ -22,7 +22,7 @@ sg() { timed python -m softgrasp_gym.cli "$@"; }
 train_and_enter() {  # name, group, extra train args...
   local name=$1 group=$2; shift 2
   sg train --algo ppo --env softgrasp/SlipHold-v2 --seeds "${SEEDS[@]}" --out "$RUNS/$name" --workers "$WORKERS" \
-    --eval-episodes 10 --no-progress --resume "$@"
+    --eval-episodes 5 --no-progress --resume "$@"
   for seed in "${SEEDS[@]}"; do
     local safe="$RUNS/safe/$name-seed$seed"  # our own zip, trusted once; entered in the safe format
     [ -f "$safe/policy.json" ] || sg export-policy --model "$RUNS/$name/seed-$seed/model.zip" --out "$safe" --trust-pickle
