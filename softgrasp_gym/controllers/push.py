@@ -18,6 +18,8 @@ import numpy as np
 from softgrasp_gym.controllers.scripted import APPROACH_DIRECTIONS
 from softgrasp_gym.controllers.wrist import MAX_WRIST_SPEED
 
+RISE_SPEED = 0.05  # m/s of the move up before the push
+
 
 @dataclasses.dataclass(frozen=True)
 class TablePush:
@@ -46,10 +48,9 @@ class TablePush:
     def segments(self) -> tuple[tuple[float, np.ndarray, float], ...]:
         """``(duration s, wrist velocity m/s, closure command)`` in order."""
         still, up = np.zeros(3), np.array([0.0, 0.0, 1.0])
-        rise = 0.05
         return (
             (self.wait, still, 0.0),
-            (self.height / rise, up * rise, 0.0),
+            (self.height / RISE_SPEED, up * RISE_SPEED, 0.0),
             (self.duration, APPROACH_DIRECTIONS[self.grasp] * self.speed, 0.0),
             (self.wait, still, 0.0),
             (self.close_time, still, 1.0),
