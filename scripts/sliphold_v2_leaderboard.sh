@@ -1,16 +1,20 @@
 #!/usr/bin/env bash
-# The SlipHold-v2 leaderboard's reference entries: the fixed grips, the fragile-flag rule, the
-# online predictor trigger and the three privileged reactions (disturbance start, 0.5 s late,
-# slip onset), each on leaderboards/specs/SlipHold-v2.yml (200 episodes).
+# Every SlipHold-v2 leaderboard entry (leaderboards/specs/SlipHold-v2.yml, 200 episodes), in stages:
 #
-#   scripts/sliphold_v2_leaderboard.sh [baselines|trigger|lead]...   (WORKERS=2 in the environment)
+#   scripts/sliphold_v2_leaderboard.sh [baselines|trigger|lead|ppo|predictor|curves]...   (WORKERS=2 in the environment)
 #
-# trigger: the v1 GRU's PredictorTrigger entry; lead: that GRU's warning on the nominal grip's
-# episodes (scripts/trigger_lead.py -> docs/leaderboard/SlipHold-v2-trigger-lead.json).
+#   baselines  the fixed grips, the fragile-flag rule and the three privileged reactions
+#   trigger    PredictorTrigger with the v1 GRU
+#   lead       that GRU's warning on the nominal grip's episodes (scripts/trigger_lead.py)
+#   ppo        PPO, 5 training seeds at agents/hyperparams/ppo.yml's budget, each exported as a
+#              safe policy and entered (group ppo)
+#   predictor  the same, observing the v1 GRU (FailurePredictorObservation; group ppo+predictor)
+#   curves     the learning curves of both over their seeds (scripts/learning_curves.py)
 #
-# Run it from a clean checkout (scripts/provenance.sh refuses a dirty tree), then copy
-# leaderboards/results/SlipHold-v2/ into the repository (its COMMAND file logs every run) and
-# render the tables there: python -m softgrasp_gym.cli leaderboard render --html leaderboards/site
+# Run it from a clean checkout (scripts/provenance.sh refuses a dirty tree); runs go to
+# out/v2-runs/ (not committed). Copy leaderboards/results/SlipHold-v2/ (its COMMAND file logs
+# every command) and docs/leaderboard/ into the repository and render the tables there:
+# python -m softgrasp_gym.cli leaderboard render --html leaderboards/site
 set -euo pipefail
 cd "$(dirname "$0")/.."
 LOG=leaderboards/results/SlipHold-v2/COMMAND
@@ -18,7 +22,22 @@ source scripts/provenance.sh
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=1
 WORKERS=${WORKERS:-2}
 PREDICTOR=softhand-averta17-v1-gru1
-board() { timed python -m softgrasp_gym.cli leaderboard run --task SlipHold-v2 --workers "$WORKERS" --no-progress "$@"; }
+RUNS=out/v2-runs
+SEEDS=(0 1 2 3 4)
+sg() { timed python -m softgrasp_gym.cli "$@"; }
+board() { sg leaderboard run --task SlipHold-v2 --workers "$WORKERS" --no-progress "$@"; }
+
+train_and_enter() {  # name, group, extra train args...
+  local name=$1 group=$2; shift 2
+  sg train --algo ppo --env softgrasp/SlipHold-v2 --seeds "${SEEDS[@]}" --out "$RUNS/$name" --workers "$WORKERS" \
+    --eval-episodes 5 --no-progress --resume "$@"
+  for seed in "${SEEDS[@]}"; do
+    local safe="$RUNS/safe/$name-seed$seed"  # our own zip, trusted once; entered in the safe format
+    [ -f "$safe/policy.json" ] || sg export-policy --model "$RUNS/$name/seed-$seed/model.zip" --out "$safe" --trust-pickle
+    board --entry "$name-seed$seed" --group "$group" --policy "$safe"
+  done
+}
+
 stage() {
   case $1 in
     baselines)
@@ -28,9 +47,12 @@ stage() {
     trigger) board --entry predictor_trigger_v1 --policy predictor_trigger --predictor "$PREDICTOR" ;;
     lead) timed python scripts/trigger_lead.py --task SlipHold-v2 --predictor "$PREDICTOR" \
             --out docs/leaderboard/SlipHold-v2-trigger-lead.json ;;
-    *) echo "unknown stage $1; expected baselines, trigger or lead" >&2; exit 2 ;;
+    ppo) train_and_enter ppo ppo ;;
+    predictor) train_and_enter ppo-predictor ppo+predictor --predictor-observation "$PREDICTOR" ;;
+    curves) timed python scripts/learning_curves.py --runs "$RUNS/ppo" "$RUNS/ppo-predictor" \
+              --labels PPO "PPO + predictor" --out docs/leaderboard/SlipHold-v2-learning.png ;;
+    *) echo "unknown stage $1; expected baselines, trigger, lead, ppo, predictor or curves" >&2; exit 2 ;;
   esac
 }
-if [ $# -eq 0 ]; then set -- baselines trigger lead; fi
+if [ $# -eq 0 ]; then set -- baselines trigger lead ppo predictor curves; fi
 for s in "$@"; do stage "$s"; done
-timed python -m softgrasp_gym.cli leaderboard render --html leaderboards/site

@@ -12,7 +12,6 @@ import pytest
 pytest.importorskip("torch")
 pytest.importorskip("stable_baselines3")
 
-from predictor_fixtures import tiny_predictor  # noqa: E402
 
 import softgrasp_gym  # noqa: E402, F401
 from softgrasp_gym import cli, leaderboard  # noqa: E402
@@ -23,11 +22,6 @@ from softgrasp_gym.wrappers import FailurePredictorObservation  # noqa: E402
 
 ENV_ID = "softgrasp/SlipHold-v0"
 REPO = __import__("pathlib").Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture(scope="module")
-def slip_net(tmp_path_factory):
-    return tiny_predictor(tmp_path_factory.mktemp("slip") / "net", slip=True)
 
 
 def batch(obs):

@@ -10,7 +10,7 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("stable_baselines3")
 
 from gymnasium.vector import AutoresetMode  # noqa: E402
-from predictor_fixtures import WINDOW, tiny_predictor  # noqa: E402
+from predictor_fixtures import WINDOW  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 
 import softgrasp_gym  # noqa: E402, F401
@@ -29,16 +29,6 @@ from softgrasp_gym.wrappers import (  # noqa: E402
 V2, V0 = "softgrasp/SlipHold-v2", "softgrasp/SlipHold-v0"
 HOP = 14  # 5 Hz decisions at 70 Hz
 N_IMU = 17
-
-
-@pytest.fixture(scope="module")
-def random_net(tmp_path_factory):
-    return tiny_predictor(tmp_path_factory.mktemp("random") / "net")
-
-
-@pytest.fixture(scope="module")
-def slip_net(tmp_path_factory):
-    return tiny_predictor(tmp_path_factory.mktemp("slip") / "net", slip=True)
 
 
 def fifo(online: OnlinePredictor, i: int) -> np.ndarray:

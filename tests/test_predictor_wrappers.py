@@ -28,16 +28,6 @@ from softgrasp_gym.wrappers.predictor import MAX_TIME_SINCE_TRIGGER, shaping  # 
 ENV_ID = "softgrasp/SlipHold-v0"
 
 
-@pytest.fixture(scope="module")
-def random_net(tmp_path_factory):
-    return tiny_predictor(tmp_path_factory.mktemp("random") / "net")
-
-
-@pytest.fixture(scope="module")
-def slip_net(tmp_path_factory):
-    return tiny_predictor(tmp_path_factory.mktemp("slip") / "net", slip=True)
-
-
 def make(**options):
     return gym.make(ENV_ID, **options)
 

@@ -21,7 +21,7 @@ softgrasp/SlipHold-v0:
 softgrasp/SlipHold-v2:
   policy: MultiInputPolicy
   n_envs: 4
-  n_timesteps: 50000       # the v2 leaderboard budget (scripts/sliphold_v2_learners.sh), 5 seeds
+  n_timesteps: 50000       # the v2 leaderboard budget (scripts/sliphold_v2_leaderboard.sh ppo), 5 seeds
   imu_window: 5            # the policy sees the last 5 IMU samples (IMUWindow wrapper)
   learning_rate: 0.0003
   n_steps: 512             # per env: 2048 steps per update (about 4 episodes of 490 steps per env)
