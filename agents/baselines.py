@@ -90,12 +90,16 @@ class FragileFlagRule:
 FRAGILE_SQUEEZE = 0.7
 
 
+#: The observation entries the privileged reactions read (SlipHold-v2 with ``privileged=True``).
+PRIVILEGED_KEYS = ("disturbance", "slipping", "fragile")
+
+
 class _PrivilegedReaction:
     """Nominal grip until ``fires(obs)`` is first true in an episode, then the squeeze
     (``FRAGILE_SQUEEZE`` on fragile objects, +1 on the others) to the episode's end.
     Reads SlipHold-v2's privileged observation (``gym.make(..., privileged=True)``)."""
 
-    needs = ("disturbance", "slipping", "fragile")
+    needs = PRIVILEGED_KEYS
 
     def __init__(self, action_space: spaces.Space) -> None:
         check_action_space(action_space, type(self).__name__)

@@ -116,8 +116,13 @@ def load_policy(spec: str, env_id: str, env_options: dict[str, Any], seed: int =
             does not match the env.
     """
     if spec in BASELINES:
-        probe = gym.make(env_id, **env_options)
+        privileged = spec in PRIVILEGED_BASELINES
+        probe = gym.make(env_id, **{**env_options, "privileged": True} if privileged else env_options)
         try:
+            missing = [k for k in baselines.PRIVILEGED_KEYS if privileged and k not in probe.observation_space.spaces]
+            if missing:
+                raise ValueError(f"{spec} reacts to the privileged observation {missing}, which {env_id} does not "
+                                 "have (SlipHold-v2 does)")
             prime = bool(getattr(probe.unwrapped, "prime_predictors", False))  # SlipHold-v2's pre-roll window
             return _baseline(spec, probe.action_space, seed, predictor, prime)
         finally:

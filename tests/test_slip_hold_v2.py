@@ -131,3 +131,5 @@ def test_privileged_baselines_run_their_env_privileged():
     assert not load_policy("fragile_flag", ENV_ID, {}).privileged
     (record,) = run_episodes(loaded, ENV_ID, {}, [11])
     assert record["length"] >= 1 and record["object"] in slip_hold.DEFAULT_OBJECTS
+    with pytest.raises(ValueError, match=r"does not have \(SlipHold-v2 does\)"):
+        load_policy("privileged_disturbance", "softgrasp/SlipHold-v0", {})
