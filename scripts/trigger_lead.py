@@ -22,7 +22,7 @@ from tqdm import tqdm
 
 import softgrasp_gym  # noqa: F401
 from softgrasp_gym.agents.evaluation import episode_seeds
-from softgrasp_gym.leaderboard import bootstrap_mean, load_spec, wilson
+from softgrasp_gym.leaderboard import bootstrap_mean, git_commit, load_spec, wilson
 from softgrasp_gym.wrappers import FailurePredictorObservation
 
 
@@ -48,23 +48,37 @@ def play(env: gym.Env, seed: int) -> dict:
             "end": info["time"] - handover}
 
 
+def _rate(k: int, n: int) -> dict:
+    return {"value": k / n if n else None, "ci95": list(wilson(k, n)) if n else None, "k": k, "n": n}
+
+
+def _lead(warned: list[dict], seed: int) -> dict | None:
+    leads = np.array([r["end"] - r["trigger"] for r in warned])  # a drop ends its episode
+    if not len(leads):
+        return None
+    low, high = bootstrap_mean(leads, seed)
+    return {"median": float(np.median(leads)), "mean": float(leads.mean()), "ci95_mean": [low, high], "n": len(leads)}
+
+
 def summary(records: list[dict], seed: int) -> dict:
+    """Drops warned (by any trigger, and by one after the disturbance started: a trigger
+    before it has nothing to foresee), their lead, and triggers on held episodes."""
     drops = [r for r in records if r["dropped"]]
     held = [r for r in records if r["held"]]
     warned = [r for r in drops if r["trigger"] is not None]
-    leads = np.array([r["end"] - r["trigger"] for r in warned])
-    false = sum(r["trigger"] is not None for r in held)
-    out = {
+    informed = [r for r in warned if r["disturbance"] is not None and r["trigger"] >= r["disturbance"]]
+    triggered = [r for r in records if r["trigger"] is not None]
+    early = [r for r in triggered if r["disturbance"] is None or r["trigger"] < r["disturbance"]]
+    return {
         "episodes": len(records), "drops": len(drops), "held": len(held),
-        "drops_warned": {"value": len(warned) / max(len(drops), 1), "ci95": list(wilson(len(warned), len(drops))),
-                         "n": len(drops)},
-        "false_trigger_rate": {"value": false / max(len(held), 1), "ci95": list(wilson(false, len(held))), "n": len(held)},
+        "drops_warned": _rate(len(warned), len(drops)),
+        "lead_s": _lead(warned, seed),
+        "drops_warned_after_the_disturbance_start": _rate(len(informed), len(drops)),
+        "lead_after_the_disturbance_start_s": _lead(informed, seed),
+        "false_trigger_rate": _rate(sum(r["trigger"] is not None for r in held), len(held)),
+        "triggers_before_any_disturbance": _rate(len(early), len(triggered)),
+        "first_trigger_s": min((r["trigger"] for r in triggered), default=None),
     }
-    if len(leads):
-        low, high = bootstrap_mean(leads, seed)
-        out["lead_s"] = {"median": float(np.median(leads)), "mean": float(leads.mean()), "ci95_mean": [low, high],
-                         "n": len(leads)}
-    return out
 
 
 def main() -> None:
@@ -78,7 +92,8 @@ def main() -> None:
     seeds = episode_seeds(spec.root_seed, spec.episodes)
     records = [play(env, seed) for seed in tqdm(seeds, desc=f"{args.task} trigger lead", unit="episode")]
     doc = {"task": args.task, "env_id": spec.env_id, "predictor": args.predictor, "root_seed": spec.root_seed,
-           "summary": summary(records, spec.root_seed), "records": records}
+           "commit": git_commit(), "summary": summary(records, spec.root_seed),
+           "records": records}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(doc, indent=1) + "\n")
     print(json.dumps(doc["summary"], indent=1))
