@@ -74,9 +74,10 @@ def test_class_weights_balance_the_classes():
 
 
 def test_training_is_seeded_learns_and_round_trips_through_safetensors(tmp_path):
+    # 40 epochs: at 20 the accuracy depended on torch's thread count (0.76 with 1 thread, 0.81 with 2)
     xs, ys = toy(0)
-    model, norm, history = train_lstm(xs, ys, seed=3, epochs=20, batch=1, lr=1e-2)
-    again, _, history_again = train_lstm(xs, ys, seed=3, epochs=20, batch=1, lr=1e-2)
+    model, norm, history = train_lstm(xs, ys, seed=3, epochs=40, batch=1, lr=1e-2)
+    again, _, history_again = train_lstm(xs, ys, seed=3, epochs=40, batch=1, lr=1e-2)
     assert history == history_again and history[-1] < 0.5 * history[0]
     for a, b in zip(model.state_dict().values(), again.state_dict().values()):
         torch.testing.assert_close(a, b)
