@@ -65,8 +65,9 @@ def test_the_grip_slews_to_its_command():
 
 def test_crush_is_damage_accumulated_above_the_threshold():
     env = gym.make(ENV_ID)
+    env.reset(seed=0)  # the pre-roll takes no damage: it starts at 0
     task = env.unwrapped.task
-    task.make_grip()
+    assert task._damage == 0.0
     dt = task.control_dt
     over = slip_hold.CRUSH_FORCE + 10.0
     damage, steps_to_break = 0.0, 0

@@ -170,7 +170,6 @@ class SlipHold(Task):
     episode_steps = EPISODE_STEPS
     load_delay = LOAD_DELAY
     load_ramp = LOAD_RAMP
-    lost_distance = LOST_DISTANCE
 
     # -- spaces -------------------------------------------------------------------------
     def action_space(self) -> spaces.Box:
@@ -275,7 +274,7 @@ class SlipHold(Task):
         touching, on_table = self.sim.contacts()
         slip = float(np.linalg.norm(self.sim.object_in_palm() - self._reference))
         self._max_slip = max(self._max_slip, slip)
-        dropped = not touching.any() or on_table or slip > self.lost_distance
+        dropped = not touching.any() or on_table or slip > LOST_DISTANCE
         force = self.sim.hand_normal_force()
         self._max_force = max(self._max_force, force)
         crushed = self._fragile and self.crushes(force) and not dropped

@@ -99,8 +99,11 @@ class SlipHoldV2(SlipHold):
     load_delay = DISTURBANCE_DELAY
     load_ramp = LOAD_RAMP_V2
 
-    def make_grip(self) -> GripLimit:
+    def start(self, rng: np.random.Generator) -> None:
         self._damage = 0.0
+        super().start(rng)
+
+    def make_grip(self) -> GripLimit:
         return SlewedGrip(GRIP_SLEW)
 
     def crushes(self, force: float) -> bool:
@@ -125,4 +128,4 @@ class SlipHoldV2(SlipHold):
         return obs
 
     def _task_info(self, force: float, effort: float):
-        return {**super()._task_info(force, effort), "damage": getattr(self, "_damage", 0.0)}
+        return {**super()._task_info(force, effort), "damage": self._damage}
