@@ -16,16 +16,22 @@ depend only on its arguments, so every backend and worker count give the same re
 
 A failed call cancels the calls not yet finished and re-raises its error; results of the
 finished ones have been yielded already (the callers write them crash-safely and resume).
+Local workers exit within :data:`PARENT_POLL` seconds of their parent's death (a killed
+``softgrasp leaderboard run`` leaves no orphan processes computing on).
 """
 
 from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+import os
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 BACKENDS = ("local", "ray")
+PARENT_POLL = 1.0  # s between a local worker's checks that its parent still lives
 
 
 def check_backend(backend: str, workers: int = 1, address: str | None = None) -> None:
@@ -97,7 +103,8 @@ def _local_tasks(fn, calls, workers) -> Iterator[tuple[int, Any]]:
             yield i, fn(*args)
         return
     context = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(min(workers, len(calls)), mp_context=context) as pool:
+    with concurrent.futures.ProcessPoolExecutor(min(workers, len(calls)), mp_context=context,
+                                                initializer=_exit_with_parent, initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(fn, *args): i for i, args in enumerate(calls)}
         try:
             for future in concurrent.futures.as_completed(futures):
@@ -106,6 +113,18 @@ def _local_tasks(fn, calls, workers) -> Iterator[tuple[int, Any]]:
             for future in futures:
                 future.cancel()
             raise
+
+
+def _exit_with_parent(parent: int) -> None:
+    """A local worker's initializer: a daemon thread ends the worker once ``parent`` is gone
+    (a killed parent runs no clean-up, and its workers would finish their calls unseen)."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()
 
 
 def _ray_tasks(fn, calls, address) -> Iterator[tuple[int, Any]]:

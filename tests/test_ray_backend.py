@@ -231,3 +231,57 @@ def test_train_backend_options_need_seeds_and_valid_seeds(tiny_hp, tmp_path, cap
         cli.main(_train_argv(tiny_hp, out, "--seeds", "1", "--seed", "2"))
     assert "not allowed with argument" in capsys.readouterr().err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_local_workers_exit_when_their_parent_is_killed(tmp_path):
+    """A SIGKILLed parent (no clean-up runs) leaves no worker computing on."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "parent.py"
+    script.write_text(
+        "import sys, time\n"
+        "from softgrasp_gym import parallel\n"
+        f"sys.path.insert(0, {str(pathlib.Path(__file__).parent)!r})\n"
+        "from test_ray_backend import sleep_and_record_pid\n"
+        "if __name__ == '__main__':  # spawned workers import this file again\n"
+        f"    list(parallel.run_tasks(sleep_and_record_pid, [({str(tmp_path)!r},)] * 2, workers=2, progress=False))\n"
+    )
+    parent = subprocess.Popen([sys.executable, str(script)])
+    try:
+        deadline = time.monotonic() + 120
+        while len(list(tmp_path.glob("worker-*"))) < 2:
+            assert time.monotonic() < deadline and parent.poll() is None, "the workers never started"
+            time.sleep(0.2)
+        pids = [int(p.name.split("-")[1]) for p in tmp_path.glob("worker-*")]
+        os.kill(parent.pid, signal.SIGKILL)
+        parent.wait()
+        deadline = time.monotonic() + 10 * parallel.PARENT_POLL + 5
+        alive = pids
+        while alive and time.monotonic() < deadline:
+            time.sleep(0.2)
+            alive = [pid for pid in pids if running(pid)]
+        assert not alive, f"workers {alive} outlived their killed parent"
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+
+
+def running(pid: int) -> bool:
+    """Whether ``pid`` is a live process (not gone, not a zombie), from ``/proc``."""
+    try:
+        return pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def sleep_and_record_pid(folder: str) -> None:
+    """A call that takes long: it marks its worker's pid, then sleeps a minute."""
+    import os
+    import time
+
+    pathlib.Path(folder, f"worker-{os.getpid()}").touch()
+    time.sleep(60)
