@@ -99,8 +99,6 @@ class _PrivilegedReaction:
     (``FRAGILE_SQUEEZE`` on fragile objects, +1 on the others) to the episode's end.
     Reads SlipHold-v2's privileged observation (``gym.make(..., privileged=True)``)."""
 
-    needs = PRIVILEGED_KEYS
-
     def __init__(self, action_space: spaces.Space) -> None:
         check_action_space(action_space, type(self).__name__)
         self.action_space = action_space
@@ -110,7 +108,7 @@ class _PrivilegedReaction:
         raise NotImplementedError
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
-        missing = [key for key in self.needs if key not in obs]
+        missing = [key for key in PRIVILEGED_KEYS if key not in obs]
         if missing:
             raise ValueError(f"{type(self).__name__} reads the privileged observation {missing}: "
                              "make the env with privileged=True (SlipHold-v2)")

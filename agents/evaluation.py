@@ -64,7 +64,8 @@ def _setup(observation: Any, where: str) -> ObservationSetup:
     return ObservationSetup(**observation)
 
 
-def _baseline(spec: str, space: gym.Space, seed: int, predictor: str | None, prime: bool = False) -> LoadedPolicy:
+def _baseline(spec: str, env: gym.Env, seed: int, predictor: str | None) -> LoadedPolicy:
+    space = env.action_space
     if spec == "random":
         return LoadedPolicy(baselines.RandomPolicy(space, seed), ObservationSetup(), spec)
     if spec == "no_reaction":
@@ -77,10 +78,11 @@ def _baseline(spec: str, space: gym.Space, seed: int, predictor: str | None, pri
         lag = PRIVILEGED_BASELINES[spec]
         policy = baselines.SlipOnsetReaction(space) if lag is None else baselines.DisturbanceReaction(space, lag)
         return LoadedPolicy(policy, ObservationSetup(), spec, privileged=True)
-    from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR
+    from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR, primes_predictors
 
     name = f"{spec} ({predictor or DEFAULT_PREDICTOR})"
-    return LoadedPolicy(baselines.PredictorTrigger(space, 1, predictor, prime=prime), ObservationSetup(), name)
+    trigger = baselines.PredictorTrigger(space, 1, predictor, prime=primes_predictors(env))  # SlipHold-v2: pre-roll
+    return LoadedPolicy(trigger, ObservationSetup(), name)
 
 
 def _trained(spec: str, trust_pickle: bool) -> tuple[Any, str, ObservationSetup, str]:
@@ -123,8 +125,7 @@ def load_policy(spec: str, env_id: str, env_options: dict[str, Any], seed: int =
             if missing:
                 raise ValueError(f"{spec} reacts to the privileged observation {missing}, which {env_id} does not "
                                  "have (SlipHold-v2 does)")
-            prime = bool(getattr(probe.unwrapped, "prime_predictors", False))  # SlipHold-v2's pre-roll window
-            return _baseline(spec, probe.action_space, seed, predictor, prime)
+            return _baseline(spec, probe, seed, predictor)
         finally:
             probe.close()
     policy, trained_on, setup, name = _trained(spec, trust_pickle)

@@ -78,18 +78,16 @@ class ObservationSetup:
         """Wrap one env (with ``predictor=False`` the predictor is left to a vector wrapper)."""
         from softgrasp_gym.wrappers import IMUWindow
 
-        inside = outside = False
-        if predictor and self.predictor is not None:
+        wrapped = predictor and self.predictor is not None
+        if wrapped:  # the predictor wrappers import torch: only when used
             from softgrasp_gym.wrappers import FailurePredictorObservation
             from softgrasp_gym.wrappers.predictor import primes_predictors
-
-            inside = primes_predictors(env)
-            outside = not inside
-        if inside:
+        primed = wrapped and primes_predictors(env)
+        if primed:
             env = FailurePredictorObservation(env, self.predictor)
         if self.imu_window is not None:
             env = IMUWindow(env, self.imu_window)
-        if outside:
+        if wrapped and not primed:
             env = FailurePredictorObservation(env, self.predictor)
         return env
 
@@ -99,17 +97,13 @@ class ObservationSetup:
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv
 
-        def wrap(env: gym.Env) -> gym.Env:
-            if self.predictor is None:
-                return self.wrap(env, predictor=False)
-            from softgrasp_gym.wrappers.predictor import primes_predictors
-
-            return self.wrap(env, predictor=primes_predictors(env))
+        from softgrasp_gym.wrappers.predictor import primes_predictors
 
         venv = make_vec_env(
-            env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=DummyVecEnv, wrapper_class=wrap,
+            env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=DummyVecEnv,
+            wrapper_class=lambda env: self.wrap(env, predictor=primes_predictors(env)),
         )
-        if self.predictor is not None and not any(venv.get_attr("prime_predictors")):
+        if self.predictor is not None and not primes_predictors(venv.envs[0]):
             from softgrasp_gym.wrappers import VecFailurePredictor
 
             venv = VecFailurePredictor(venv, self.predictor)

@@ -80,6 +80,10 @@ class HangingLoad:
         self.ramp = ramp
         self.start: float | None = None  # sim time of the hand-over
 
+    def start_time(self) -> float | None:
+        """Sim time at which the load begins to hang (None before the hand-over)."""
+        return None if self.start is None else self.start + self.delay
+
     def apply(self, sim) -> None:
         if self.start is None:
             return

@@ -69,14 +69,10 @@ class SlewedGrip(GripLimit):
 
 
 def disturbance_start(perturbations) -> float | None:
-    """Sim time at which the episode's first disturbance starts, or None (not yet known)."""
-    starts = []
-    for p in perturbations:
-        if hasattr(p, "clock") and p.clock.lift_time is not None:
-            starts.append(p.clock.lift_time + p.delay)
-        elif getattr(p, "start", None) is not None and hasattr(p, "mass"):
-            starts.append(p.start + p.delay)
-    return min(starts) if starts else None
+    """Sim time at which the episode's first disturbance starts (the earliest ``start_time()``
+    of the sag, pull and hung-load perturbations), or None (none, or not yet known)."""
+    starts = [p.start_time() for p in perturbations if hasattr(p, "start_time")]
+    return min((t for t in starts if t is not None), default=None)
 
 
 class SlipHoldV2(SlipHold):

@@ -138,3 +138,7 @@ class LiftOffClock:
                 self.lift_time = sim.time
             return None
         return sim.time - self.lift_time
+
+    def after(self, delay: float) -> float | None:
+        """Sim time ``delay`` s after lift-off (None before lift-off)."""
+        return None if self.lift_time is None else self.lift_time + delay

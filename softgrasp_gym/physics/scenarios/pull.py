@@ -65,6 +65,10 @@ class ObjectPull:
         self.applied = 0.0
         self.released = False
 
+    def start_time(self) -> float | None:
+        """Sim time at which the pull begins (None until lift-off)."""
+        return self.clock.after(self.delay)
+
     def apply(self, sim) -> None:
         since = self.clock.since_lift_off(sim)
         if self.released or since is None or since < self.delay:

@@ -42,6 +42,10 @@ class ClosureDecay:
         self.ramp = ramp
         self.clock = LiftOffClock()
 
+    def start_time(self) -> float | None:
+        """Sim time at which the sag begins (None until lift-off)."""
+        return self.clock.after(self.delay)
+
     def apply(self, sim) -> None:
         elapsed = self.clock.since_lift_off(sim)
         if elapsed is None:
