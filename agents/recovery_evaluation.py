@@ -7,6 +7,10 @@ An entry is one of:
 * ``scripted_gru``: the paper's controller (:class:`~softgrasp_gym.agents.recovery.ScriptedRecovery`)
   on the shipped GRU's online trigger (:class:`~softgrasp_gym.wrappers.FailurePredictorObservation`,
   ``predictor``, default ``softhand-averta17-gru1``: 5 Hz FIFO, the same slip class 5 times in a row).
+* ``scripted_gru_gated``: ``scripted_gru`` with its trigger gated by the recognised phase
+  (:class:`~softgrasp_gym.wrappers.PhaseGate` on :data:`~softgrasp_gym.wrappers.DEFAULT_RECOGNISER`,
+  which reads the holder's glove): the GRU's decisions count only once the holder's hand has
+  been recognised closed on the object for 1 s.
 * ``scripted_oracle``: the same controller on the true onset and direction
   (:class:`~softgrasp_gym.agents.recovery.OracleSlipObservation`).
 * a safe policy directory (``softgrasp export-policy``) of a helper trained on the env; its
@@ -51,7 +55,7 @@ from softgrasp_gym.physics.labels import CLASSES_3
 from softgrasp_gym.tasks.dual_arm_recovery import HELPER, HELPER_HOME, HOLDER, HOLDER_PROTOCOL
 
 ENV_ID = "softgrasp/DualArmRecovery-v0"
-BASELINES = ("no_recovery", "scripted_gru", "scripted_oracle")
+BASELINES = ("no_recovery", "scripted_gru", "scripted_gru_gated", "scripted_oracle")
 TEAM_FILE = "team.json"
 FAILURES = ("central", "lateral")
 
@@ -77,6 +81,7 @@ def load_entry(spec: str, env_options: dict[str, Any], predictor: str | None = N
             not the env's.
     """
     from softgrasp_gym.agents import safe_policy
+    from softgrasp_gym.wrappers import DEFAULT_RECOGNISER
     from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR
 
     probe = gym.make(ENV_ID, **env_options)
@@ -88,6 +93,10 @@ def load_entry(spec: str, env_options: dict[str, Any], predictor: str | None = N
         name = predictor or DEFAULT_PREDICTOR
         return Entry(f"{spec} ({name})", {HELPER: ScriptedRecovery(space, control_dt=dt)},
                      {HELPER: ObservationSetup(predictor=name)})
+    if spec == "scripted_gru_gated":
+        name = predictor or DEFAULT_PREDICTOR
+        return Entry(f"{spec} ({name}, {DEFAULT_RECOGNISER})", {HELPER: ScriptedRecovery(space, control_dt=dt)},
+                     {HELPER: ObservationSetup(predictor=name, phase_gate=DEFAULT_RECOGNISER)})
     if spec == "scripted_oracle":
         return Entry(spec, {HELPER: ScriptedRecovery(space, control_dt=dt)}, {HELPER: "oracle"})
     path = pathlib.Path(spec)

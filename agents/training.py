@@ -65,6 +65,10 @@ class ObservationSetup:
         imu_window: observe the last ``k`` IMU samples (:class:`~softgrasp_gym.wrappers.IMUWindow`).
         predictor: add :class:`~softgrasp_gym.wrappers.FailurePredictorObservation`
             features from this predictor (a pretrained name or checkpoint directory).
+        phase_gate: with a predictor, gate its trigger by the recognised phase: this primitive
+            recogniser (a shipped name or directory) in a
+            :class:`~softgrasp_gym.wrappers.RecognisedPrimitive` under the predictor wrapper,
+            which takes the default :class:`~softgrasp_gym.wrappers.PhaseGate`.
 
     On an env that primes its predictors (``prime_predictors``, SlipHold-v2) the predictor
     wrapper goes inside the ``IMUWindow``, so it is primed with the env's full reset window;
@@ -73,6 +77,18 @@ class ObservationSetup:
 
     imu_window: int | None = None
     predictor: str | None = None
+    phase_gate: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.phase_gate is not None and self.predictor is None:
+            raise ValueError(f"phase_gate {self.phase_gate!r} gates a predictor's trigger: it needs a predictor")
+
+    def _predictor(self, env: gym.Env) -> gym.Env:
+        from softgrasp_gym.wrappers import FailurePredictorObservation, PhaseGate, RecognisedPrimitive
+
+        if self.phase_gate is None:
+            return FailurePredictorObservation(env, self.predictor)
+        return FailurePredictorObservation(RecognisedPrimitive(env, self.phase_gate), self.predictor, gate=PhaseGate())
 
     def wrap(self, env: gym.Env, *, predictor: bool = True) -> gym.Env:
         """Wrap one env (with ``predictor=False`` the predictor is left to a vector wrapper)."""
@@ -80,20 +96,20 @@ class ObservationSetup:
 
         wrapped = predictor and self.predictor is not None
         if wrapped:  # the predictor wrappers import torch: only when used
-            from softgrasp_gym.wrappers import FailurePredictorObservation
             from softgrasp_gym.wrappers.predictor import primes_predictors
         primed = wrapped and primes_predictors(env)
         if primed:
-            env = FailurePredictorObservation(env, self.predictor)
+            env = self._predictor(env)
         if self.imu_window is not None:
             env = IMUWindow(env, self.imu_window)
         if wrapped and not primed:
-            env = FailurePredictorObservation(env, self.predictor)
+            env = self._predictor(env)
         return env
 
     def make_vec(self, env_id: str, n_envs: int, seed: int, env_options: dict[str, Any]):
         """A seeded ``DummyVecEnv`` with these wrappers (the predictor batched over it, or per env
-        inside the ``IMUWindow`` on envs that prime their predictors)."""
+        where the batched wrapper cannot serve: on envs that prime their predictors, inside the
+        ``IMUWindow``, and with a phase gate)."""
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -101,9 +117,9 @@ class ObservationSetup:
 
         venv = make_vec_env(
             env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=DummyVecEnv,
-            wrapper_class=lambda env: self.wrap(env, predictor=primes_predictors(env)),
+            wrapper_class=lambda env: self.wrap(env, predictor=primes_predictors(env) or self.phase_gate is not None),
         )
-        if self.predictor is not None and not primes_predictors(venv.envs[0]):
+        if self.predictor is not None and self.phase_gate is None and not primes_predictors(venv.envs[0]):
             from softgrasp_gym.wrappers import VecFailurePredictor
 
             venv = VecFailurePredictor(venv, self.predictor)

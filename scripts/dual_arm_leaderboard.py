@@ -3,7 +3,7 @@
     python scripts/dual_arm_leaderboard.py run --task DualArmRecovery-v0 --entry scripted_gru --policy scripted_gru [--workers 2] [--resume]
     python scripts/dual_arm_leaderboard.py paper --out docs/dual_arm/RESULTS.md
 
-``run`` evaluates a policy (``no_recovery``, ``scripted_gru``, ``scripted_oracle``, a helper's safe
+``run`` evaluates a policy (``no_recovery``, ``scripted_gru``, ``scripted_gru_gated``, ``scripted_oracle``, a helper's safe
 policy directory or a two-agent directory: :mod:`softgrasp_gym.agents.recovery_evaluation`) on
 the spec's 100 seeded episodes and writes ``leaderboards/results/<task>/<entry>.json`` and its
 episode records (``<entry>.episodes.jsonl``). ``paper`` reads every results file and its
@@ -103,8 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("run", help="evaluate one entry on a spec's episodes")
     r.add_argument("--task", required=True, choices=TASKS)
     r.add_argument("--entry", required=True)
-    r.add_argument("--policy", required=True, help="no_recovery | scripted_gru | scripted_oracle | SAFE_DIR | TEAM_DIR")
-    r.add_argument("--predictor", default=None, help="the scripted_gru entry's predictor (name or directory)")
+    r.add_argument("--policy", required=True, help="no_recovery | scripted_gru | scripted_gru_gated | scripted_oracle | SAFE_DIR | TEAM_DIR")
+    r.add_argument("--predictor", default=None, help="the scripted_gru(_gated) entry's predictor (name or directory)")
     r.add_argument("--group", default=None)
     r.add_argument("--episodes", type=positive_int, default=None, help="fewer than the spec's (smoke runs)")
     r.add_argument("--workers", type=positive_int, default=1)

@@ -4,10 +4,13 @@ triggers on held episodes, with 95 % intervals.
 The nominal grip (``no_reaction``) plays every episode of the spec (its seeds, its options)
 under :class:`~softgrasp_gym.wrappers.FailurePredictorObservation`, so the predictor sees
 the failures as they happen; per episode it records the first trigger, the disturbance start
-(the privileged clock), the labelled slip onset and the drop (s after the hand-over).
+(SlipHold-v2's privileged clock; None on tasks without it), the labelled slip onset and the
+drop (s after the hand-over). With ``--phase-gate RECOGNISER`` the trigger is gated by the
+recognised phase (:class:`~softgrasp_gym.wrappers.PhaseGate` over a
+:class:`~softgrasp_gym.wrappers.RecognisedPrimitive`).
 
     python scripts/trigger_lead.py --task SlipHold-v2 --predictor softhand-averta17-v1-gru1 \
-        --out docs/leaderboard/SlipHold-v2-trigger-lead.json
+        --out docs/leaderboard/SlipHold-v2-trigger-lead.json [--phase-gate softhand-averta17-primitive-glove]
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from tqdm import tqdm
 import softgrasp_gym  # noqa: F401
 from softgrasp_gym.agents.evaluation import episode_seeds
 from softgrasp_gym.leaderboard import bootstrap_mean, git_commit, load_spec, wilson
-from softgrasp_gym.wrappers import FailurePredictorObservation
+from softgrasp_gym.wrappers import FailurePredictorObservation, PhaseGate, RecognisedPrimitive
 
 
 def play(env: gym.Env, seed: int) -> dict:
@@ -36,7 +39,7 @@ def play(env: gym.Env, seed: int) -> dict:
         now = info["time"] - handover
         if trigger is None and info["predictor"]["triggered"]:
             trigger = now
-        if disturbance is None and obs["disturbance"][0] > 0.5:
+        if disturbance is None and "disturbance" in obs and obs["disturbance"][0] > 0.5:
             disturbance = now - float(obs["disturbance"][1])
         if terminated or truncated:
             break
@@ -86,12 +89,18 @@ def main() -> None:
     parser.add_argument("--task", default="SlipHold-v2", help="leaderboard spec (its env must take privileged=True)")
     parser.add_argument("--predictor", required=True)
     parser.add_argument("--out", type=pathlib.Path, required=True)
+    parser.add_argument("--phase-gate", default=None, metavar="RECOGNISER", help="gate the trigger by this recogniser's phase")
     args = parser.parse_args()
     spec = load_spec(args.task)
-    env = FailurePredictorObservation(gym.make(spec.env_id, **spec.options, privileged=True), args.predictor)
+    env = gym.make(spec.env_id, **spec.options, privileged=True)
+    if args.phase_gate is None:
+        env = FailurePredictorObservation(env, args.predictor)
+    else:
+        env = FailurePredictorObservation(RecognisedPrimitive(env, args.phase_gate), args.predictor, gate=PhaseGate())
     seeds = episode_seeds(spec.root_seed, spec.episodes)
     records = [play(env, seed) for seed in tqdm(seeds, desc=f"{args.task} trigger lead", unit="episode")]
-    doc = {"task": args.task, "env_id": spec.env_id, "predictor": args.predictor, "root_seed": spec.root_seed,
+    doc = {"task": args.task, "env_id": spec.env_id, "predictor": args.predictor, "phase_gate": args.phase_gate,
+           "root_seed": spec.root_seed,
            "commit": git_commit(), "summary": summary(records, spec.root_seed),
            "records": records}
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -32,6 +32,15 @@ Failure predictor (needs the ``train`` extra; imported on first use, see ``wrapp
 * :class:`VectorFailurePredictor` ``(env, predictor, observation=True, reward=False)``: the same
   for a Gymnasium ``VectorEnv`` (``gym.make_vec``, sync or async, any autoreset mode).
 
+Recognised action primitive (DeepDynamicHand's; the recogniser needs torch, see
+``wrappers/recognised_primitive.py``):
+
+* :class:`RecognisedPrimitive` ``(env, recogniser=DEFAULT_RECOGNISER)``: adds the online
+  primitive recogniser's ``primitive_probs`` and ``primitive_time``.
+* :class:`PhaseGate` ``(primitives=("close",), dwell=1.0)``: passed as
+  ``FailurePredictorObservation(..., gate=PhaseGate())`` over a :class:`RecognisedPrimitive`,
+  the predictor's decisions count towards its trigger only in those recognised phases.
+
 Example::
 
     import gymnasium as gym
@@ -44,6 +53,7 @@ Example::
 """
 
 from softgrasp_gym.wrappers.randomization import DomainRandomization
+from softgrasp_gym.wrappers.recognised_primitive import DEFAULT_RECOGNISER, PhaseGate, RecognisedPrimitive
 from softgrasp_gym.wrappers.sensors import IMUWindow, SensorDropout, SensorLatency, SensorNoise
 
 _PREDICTOR_NAMES = (
@@ -54,7 +64,7 @@ _PREDICTOR_NAMES = (
     "VectorFailurePredictor",
 )
 
-__all__ = ["DomainRandomization", "IMUWindow", "SensorDropout", "SensorLatency", "SensorNoise", *_PREDICTOR_NAMES]
+__all__ = ["DEFAULT_RECOGNISER", "DomainRandomization", "IMUWindow", "PhaseGate", "RecognisedPrimitive", "SensorDropout", "SensorLatency", "SensorNoise", *_PREDICTOR_NAMES]
 
 
 def __getattr__(name: str):

@@ -150,10 +150,11 @@ class PredictorFeatures:
         if primed.any():
             self.reset(idx[primed], history=np.asarray(windows)[idx[primed]])
 
-    def push(self, samples: np.ndarray) -> np.ndarray:
-        """Feed one sample per env (``(n_envs, n_imu, 6)``); return this push's trigger flags."""
+    def push(self, samples: np.ndarray, allowed: np.ndarray | None = None) -> np.ndarray:
+        """Feed one sample per env (``(n_envs, n_imu, 6)``); return this push's trigger flags.
+        ``allowed``: ``(n_envs,)`` bool, whose decisions may count towards the trigger (a gate)."""
         was = self.triggered.copy()
-        d = self.online.push(np.asarray(samples, dtype=np.float32))
+        d = self.online.push(np.asarray(samples, dtype=np.float32), allowed)
         self.probs[d.decided] = d.probs[d.decided]
         self.since[was] += self.dt
         self.triggered = d.triggered.copy()
@@ -202,17 +203,28 @@ class FailurePredictorObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         env: env with a ``Dict`` observation holding ``"imu"`` ``(window, n_imu, 6)``.
         predictor: pretrained name, checkpoint directory or ``(model, config)``.
         mode, k, inference_rate: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
+        gate: a :class:`~softgrasp_gym.wrappers.PhaseGate`: decisions count towards the
+            trigger only in the phases it allows, read from the ``primitive_probs`` and
+            ``primitive_time`` of an inner :class:`~softgrasp_gym.wrappers.RecognisedPrimitive`.
 
     Raises:
-        ValueError: no ``"imu"`` Box, an IMU count the predictor was not trained on, or an
-            unknown predictor.
+        ValueError: no ``"imu"`` Box, an IMU count the predictor was not trained on, an
+            unknown predictor, or a gate without the recognised primitive in the observation.
     """
 
     def __init__(self, env: gym.Env, predictor: Any = DEFAULT_PREDICTOR, *, mode: str = "windowed",
-                 k: int = 5, inference_rate: float = 5.0) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self, predictor=predictor, mode=mode, k=k, inference_rate=inference_rate)
+                 k: int = 5, inference_rate: float = 5.0, gate: Any = None) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, predictor=predictor, mode=mode, k=k, inference_rate=inference_rate,
+                                                 gate=gate)  # fmt: skip
         gym.Wrapper.__init__(self, env)
         imu = _imu_space(env)
+        if gate is not None:
+            from softgrasp_gym.wrappers.recognised_primitive import PhaseGate
+
+            if not isinstance(gate, PhaseGate):
+                raise ValueError(f"gate must be a PhaseGate or None, got {gate!r}")
+            gate.check_space(env.observation_space)
+        self.gate = gate
         self.predictor = PredictorFeatures(predictor, 1, mode=mode, k=k, inference_rate=inference_rate)
         self.predictor.check_env_space(imu)
         clash = sorted(set(FEATURE_KEYS) & set(env.observation_space.spaces))
@@ -231,7 +243,8 @@ class FailurePredictorObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        self.predictor.push(obs["imu"][-1][None])
+        allowed = None if self.gate is None else self.gate.allowed(obs["primitive_probs"][None], obs["primitive_time"][None])
+        self.predictor.push(obs["imu"][-1][None], allowed)
         return self._augment(obs), reward, terminated, truncated, {**info, "predictor": self.predictor.info(0)}
 
 

@@ -56,6 +56,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     ev.add_argument("--out", required=True, type=pathlib.Path, help="output directory (must not exist)")
     ev.add_argument("--objects", type=_names, default=None, help="evaluate these objects only (comma-separated)")
     ev.add_argument("--exclude-objects", type=_names, default=None, help="leave these objects out (comma-separated)")
+    ev.add_argument("--phase-gate", default=None, metavar="RECOGNISER",
+                    help="also report the online trigger gated by the phase this primitive recogniser reads "
+                         "(a shipped name, e.g. softhand-averta17-primitive-glove, or a directory)")
     return pred
 
 
@@ -91,7 +94,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from softgrasp_gym.predictor.evaluate import evaluate
 
     try:
-        result = evaluate(args.model, args.data, args.out, objects=args.objects, exclude_objects=args.exclude_objects)
+        result = evaluate(args.model, args.data, args.out, objects=args.objects, exclude_objects=args.exclude_objects,
+                          phase_gate=args.phase_gate)
     except ValueError as error:
         sub.error(str(error))
     print((args.out / "comparison.md").read_text(), end="")

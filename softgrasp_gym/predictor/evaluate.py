@@ -25,7 +25,9 @@ Metrics (all computed from the model's outputs):
   which successes were falsely triggered; and the same figures under other trigger rules
   computed from the same decisions (:func:`first_triggers`): closure-gated (no trigger
   before the hand has closed and settled, from its own encoder), a confidence threshold,
-  and both.
+  and both; with ``phase_gate`` (a primitive recogniser), phase-gated: decisions count only
+  where the default :class:`~softgrasp_gym.wrappers.PhaseGate` allows them, from the
+  recogniser's causal reading of the glove (and closure) of each trial.
 
 ``objects`` / ``exclude_objects`` restrict the evaluated file to some objects (every item
 of the restricted file is evaluated; the unseen-objects protocol). A checkpoint fine-tuned
@@ -106,13 +108,15 @@ def evaluate(
     out: str | os.PathLike,
     objects: list[str] | None = None,
     exclude_objects: list[str] | None = None,
+    phase_gate: str | None = None,
 ) -> dict[str, Any]:
     """Evaluates the checkpoint ``model_dir`` on the dataset file ``data``; writes ``out``.
 
     Raises:
         ValueError: a bad checkpoint or dataset, a dataset whose layout does not match the
-            model, nothing to evaluate, objects the model was fine-tuned on, or an ``out`` that
-            exists and is not an empty folder or cannot be written (all checked before the work).
+            model, nothing to evaluate, objects the model was fine-tuned on, an unknown
+            ``phase_gate`` recogniser or one of another glove, or an ``out`` that exists and is
+            not an empty folder or cannot be written (all checked before the work).
     """
     from softgrasp_gym.datasets.storage import load_dataset
 
@@ -120,6 +124,7 @@ def evaluate(
     if out.exists() and any(out.iterdir()):
         raise ValueError(f"output {out} already exists and is not an empty directory")
     model, config = checkpoint.load(model_dir)
+    recogniser = None if phase_gate is None else _gate_recogniser(phase_gate, config)
     arch = config["arch"]
     data = pathlib.Path(data)
     dataset = load_dataset(data)
@@ -218,7 +223,8 @@ def evaluate(
         }
         result["per_trial"] = per_trial
     if arch in ("predictor", "gru"):
-        result["online"] = online_figures(model, config, [dataset.trial(int(i)) for i in np.unique(view.trial_index[pos])])
+        trials = [dataset.trial(int(i)) for i in np.unique(view.trial_index[pos])]
+        result["online"] = online_figures(model, config, trials, recogniser=recogniser)
     result["paper_reference"] = PAPER["averta2021" if arch == "gru" else "arapi2020"]
 
     with atomic_directory(out) as tmp:
@@ -247,6 +253,10 @@ GATE_DELAY = 1.0  # s
 #: Confidence rule: a decision counts towards the k in a row only if its slip class has at
 #: least this probability (the argmax rule is ``CONFIDENCE = 0``).
 CONFIDENCE = 0.9
+
+
+#: Name of the phase-gated rule (the default PhaseGate: recognised "close" for >= 1 s).
+PHASE_GATE_RULE = "phase-gated (recognised close for 1 s; {recogniser})"
 
 
 def first_triggers(probs: np.ndarray, ticks: np.ndarray, success: int, k: int, confidence: float = 0.0,
@@ -291,8 +301,41 @@ def closure_gate(trials: list, sample_rate: float) -> np.ndarray:
     return allowed
 
 
-def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate: float = 5.0) -> dict[str, Any]:
-    """Replays whole trials through the online loop in both modes (see the module docstring)."""
+def _gate_recogniser(name: str, config: dict[str, Any]):
+    """The phase gate's recogniser, checked against the predictor's glove and the trials' signals."""
+    from softgrasp_gym.wrappers.recognised_primitive import StreamingRecogniser
+
+    recogniser = StreamingRecogniser(name)
+    if recogniser.imu_layout != config["layout"]:
+        raise ValueError(f"phase-gate recogniser {name!r} reads the {recogniser.imu_layout!r} glove, "
+                         f"the predictor the {config['layout']!r} one")  # fmt: skip
+    if recogniser.inputs not in TRIAL_INPUTS:
+        raise ValueError(f"phase-gate recogniser {name!r} reads {recogniser.inputs!r}; dataset trials record "
+                         f"only {sorted(TRIAL_INPUTS)}")  # fmt: skip
+    return recogniser
+
+
+#: The recogniser input sets a dataset trial can give (it records the glove and the closure encoder).
+TRIAL_INPUTS = ("glove", "glove+closure")
+
+
+def phase_gate_mask(recogniser, trials: list, sample_rate: float) -> np.ndarray:
+    """``(n_trials, T)`` bool: where the default :class:`~softgrasp_gym.wrappers.PhaseGate`
+    lets a decision count, from the recogniser's causal reading of each trial."""
+    from softgrasp_gym.wrappers.recognised_primitive import PhaseGate, primitive_times
+
+    glove = np.stack([t.imu.reshape(len(t.time), -1) for t in trials])
+    x = glove if recogniser.inputs == "glove" else np.concatenate([glove, np.stack([t.closure for t in trials])[..., None]], -1)
+    probs = recogniser.sequences(x)
+    times = primitive_times(probs, 1.0 / sample_rate)
+    return PhaseGate().allowed(probs.reshape(-1, probs.shape[-1]), times.reshape(-1)).reshape(times.shape)
+
+
+def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate: float = 5.0,
+                   recogniser=None) -> dict[str, Any]:  # fmt: skip
+    """Replays whole trials through the online loop in both modes (see the module docstring);
+    with ``recogniser`` (a :class:`~softgrasp_gym.wrappers.recognised_primitive.StreamingRecogniser`)
+    also under the phase gate."""
     lengths = {len(t.time) for t in trials}
     if len(lengths) != 1:
         raise ValueError(f"online replay needs trials of one length, got lengths {sorted(lengths)}")
@@ -325,6 +368,9 @@ def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate
         f"closure-gated and confidence >= {CONFIDENCE:g}": first_triggers(
             probs, ticks, success, k, confidence=CONFIDENCE, allowed=closure_gate(trials, sample_rate)),
     }  # fmt: skip
+    if recogniser is not None:
+        gate = PHASE_GATE_RULE.format(recogniser=recogniser.name)
+        rules[gate] = first_triggers(probs, ticks, success, k, allowed=phase_gate_mask(recogniser, trials, sample_rate))
     phases = _false_trigger_phases(trials, first)
     return {
         "inference_rate_hz": rate,

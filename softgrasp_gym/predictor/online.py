@@ -246,19 +246,25 @@ class OnlinePredictor:
                 for s, primed in zip(self._state, state):
                     s[:, t_idx] = primed
 
-    def push(self, samples: Any) -> Decisions:
+    def push(self, samples: Any, allowed: Any = None) -> Decisions:
         """Adds one sample per environment and runs the due inferences in one forward pass.
 
         Args:
             samples: ``(n_envs, n_imu, 6)`` raw IMU readings (numpy or torch), finite.
+            allowed: ``(n_envs,)`` bool, whose decisions at this sample may count towards the
+                trigger (``None``: all). A decision that may not count is still made and
+                reported, but it breaks its environment's run, as a "success" decision does:
+                a trigger gate (:class:`~softgrasp_gym.wrappers.PhaseGate`).
 
         Returns:
             The :class:`Decisions` of all environments after this sample.
 
         Raises:
-            ValueError: wrong shape (e.g. a glove with another IMU count) or NaN / inf.
+            ValueError: wrong shape (e.g. a glove with another IMU count) or NaN / inf, or an
+                ``allowed`` that is not ``(n_envs,)`` bool.
         """
         x = self._check(samples)
+        gate = self._check_allowed(allowed)
         self._count += 1
         due = np.flatnonzero(self._count % self.hop == 0)
         logits = None
@@ -281,7 +287,7 @@ class OnlinePredictor:
         trigger = np.zeros(self.n_envs, dtype=bool)
         if logits is not None:
             probs = torch.softmax(logits.float(), dim=-1).cpu().numpy()
-            self._update(due, probs, trigger)
+            self._update(due, probs, trigger, gate[due])
         decided = np.zeros(self.n_envs, dtype=bool)
         decided[due] = True
         return Decisions(
@@ -295,11 +301,11 @@ class OnlinePredictor:
         )
 
     # ------------------------------------------------------------------------------------
-    def _update(self, due: np.ndarray, probs: np.ndarray, trigger: np.ndarray) -> None:
+    def _update(self, due: np.ndarray, probs: np.ndarray, trigger: np.ndarray, counts: np.ndarray) -> None:
         pred = probs.argmax(axis=1)
         self._pred[due] = pred
         self._probs[due] = probs
-        slip = pred != self.success
+        slip = (pred != self.success) & counts
         same = slip & (pred == self._run_class[due])
         run = np.where(same, self._run[due] + 1, np.where(slip, 1, 0))
         self._run[due] = run
@@ -339,6 +345,14 @@ class OnlinePredictor:
             bad = np.flatnonzero(~finite).tolist()
             raise ValueError(f"samples must be finite (no NaN / inf); non-finite samples for envs {bad}")
         return x
+
+    def _check_allowed(self, allowed: Any) -> np.ndarray:
+        if allowed is None:
+            return np.ones(self.n_envs, dtype=bool)
+        arr = np.asarray(allowed)
+        if arr.dtype != bool or arr.shape != (self.n_envs,):
+            raise ValueError(f"allowed must be an ({self.n_envs},) bool array, got {arr.dtype} {arr.shape}")
+        return arr
 
     def _check_history(self, history: Any, n: int) -> torch.Tensor:
         expected = f"(len(env_indices), T, n_imu, 6) = ({n}, T, {', '.join(map(str, self._sample_shape[1:]))})"
