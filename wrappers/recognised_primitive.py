@@ -18,9 +18,10 @@ predictor's trigger (DeepDynamicHand's primitives, issue 15).
   :class:`~softgrasp_gym.wrappers.FailurePredictorObservation` (``gate=``), which must then
   wrap a :class:`RecognisedPrimitive`.
 
-The recogniser's inputs per sample are the newest glove sample ``obs["imu"][-1]`` and the
-observation keys of its input set (:data:`INPUT_KEYS`, ``config["inputs"]``); its glove
-layout must be the env's. Needs the ``train`` extra (torch).
+The recogniser's inputs per sample are the observation keys of its input set
+(:data:`~softgrasp_gym.datasets.primitive_episodes.INPUT_SETS`, ``config["inputs"]``), the
+glove as its newest sample ``obs["imu"][-1]``; its glove layout must be the env's. Needs the
+``train`` extra (torch).
 """
 
 from __future__ import annotations
@@ -35,14 +36,12 @@ import numpy as np
 from gymnasium import spaces
 
 import softgrasp_gym
+from softgrasp_gym.datasets.primitive_episodes import INPUT_SETS
 from softgrasp_gym.physics.primitive_labels import PRIMITIVES
 from softgrasp_gym.wrappers.sensors import _imu_space
 
 #: The recogniser the gate uses unless told otherwise: the glove-only LSTM of the ``averta17`` glove.
 DEFAULT_RECOGNISER = "softhand-averta17-primitive-glove"
-#: Observation keys each input set reads after the glove sample (in this order).
-INPUT_KEYS = {"glove+proprio": ("closure", "effort", "wrist_pos", "wrist_quat"), "glove+closure": ("closure",),
-              "glove": ()}  # fmt: skip
 OBS_KEYS = ("primitive_probs", "primitive_time")
 MAX_PRIMITIVE_TIME = 10.0  # s, cap of ``primitive_time``
 WEIGHTS = pathlib.Path(softgrasp_gym.__file__).parent / "predictor" / "weights"
@@ -68,8 +67,8 @@ def resolve_recogniser(recogniser: Any):
 
 
 def step_inputs(obs: dict[str, np.ndarray], inputs: str) -> np.ndarray:
-    """One sample's recogniser inputs: the newest glove sample, then the input set's keys."""
-    parts = [np.asarray(obs["imu"])[-1].reshape(-1)] + [np.asarray(obs[key]).reshape(-1) for key in INPUT_KEYS[inputs]]
+    """One sample's recogniser inputs: the input set's observation keys, the glove's newest sample."""
+    parts = [np.asarray(obs[key])[-1 if key == "imu" else slice(None)].reshape(-1) for key in INPUT_SETS[inputs]]
     return np.concatenate(parts).astype(np.float32)
 
 
@@ -82,10 +81,12 @@ class StreamingRecogniser:
         self.model, self.norm, self.config = resolve_recogniser(recogniser)
         self.name = pathlib.Path(recogniser).name if isinstance(recogniser, (str, os.PathLike)) else "recogniser"
         self.model.eval()
-        self.inputs = str(self.config.get("inputs", "glove+proprio"))
-        if self.inputs not in INPUT_KEYS:
-            raise ValueError(f"recogniser input set {self.inputs!r} is unknown; expected one of {sorted(INPUT_KEYS)}")
-        self.imu_layout = self.config.get("imu_layout", "arapi16")
+        if self.config["kind"] != "glove":
+            raise ValueError(f"recogniser {recogniser!r} reads {self.config['kind']}; the online recogniser needs a glove one")
+        self.inputs = str(self.config["inputs"])
+        if self.inputs not in INPUT_SETS:
+            raise ValueError(f"recogniser input set {self.inputs!r} is unknown; expected one of {sorted(INPUT_SETS)}")
+        self.imu_layout = self.config["imu_layout"]
         self.n_inputs = int(self.config["n_inputs"])
         self.n_envs = n_envs
         self._torch = torch
@@ -151,11 +152,12 @@ class RecognisedPrimitive(gym.Wrapper, gym.utils.RecordConstructorArgs):
         imu = _imu_space(env)
         self.recogniser = StreamingRecogniser(recogniser, 1)
         names = env.observation_space.spaces
-        missing = [key for key in INPUT_KEYS[self.recogniser.inputs] if key not in names]
+        keys = INPUT_SETS[self.recogniser.inputs]
+        missing = [key for key in keys if key not in names]
         if missing:
             raise ValueError(f"the recogniser reads {missing} ({self.recogniser.inputs!r} inputs), which the env "
                              f"does not observe (it has {sorted(names)})")  # fmt: skip
-        width = imu.shape[1] * 6 + sum(int(np.prod(names[key].shape)) for key in INPUT_KEYS[self.recogniser.inputs])
+        width = sum(int(np.prod(names[key].shape[1:] if key == "imu" else names[key].shape)) for key in keys)
         if width != self.recogniser.n_inputs:
             raise ValueError(f"the recogniser takes {self.recogniser.n_inputs} inputs per sample "
                              f"({self.recogniser.imu_layout} glove) but the env gives {width} ({imu.shape[1]} IMUs)")

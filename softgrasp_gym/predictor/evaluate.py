@@ -309,23 +309,25 @@ def _gate_recogniser(name: str, config: dict[str, Any]):
     if recogniser.imu_layout != config["layout"]:
         raise ValueError(f"phase-gate recogniser {name!r} reads the {recogniser.imu_layout!r} glove, "
                          f"the predictor the {config['layout']!r} one")  # fmt: skip
-    if recogniser.inputs not in TRIAL_INPUTS:
+    from softgrasp_gym.datasets.primitive_episodes import INPUT_SETS
+
+    if not set(INPUT_SETS[recogniser.inputs]) <= set(TRIAL_SIGNALS):
         raise ValueError(f"phase-gate recogniser {name!r} reads {recogniser.inputs!r}; dataset trials record "
-                         f"only {sorted(TRIAL_INPUTS)}")  # fmt: skip
+                         f"only {sorted(TRIAL_SIGNALS)}")  # fmt: skip
     return recogniser
 
 
-#: The recogniser input sets a dataset trial can give (it records the glove and the closure encoder).
-TRIAL_INPUTS = ("glove", "glove+closure")
+#: The signals a dataset trial records, as a recogniser reads them (per sample).
+TRIAL_SIGNALS = {"imu": lambda t: t.imu.reshape(len(t.time), -1), "closure": lambda t: t.closure[:, None]}
 
 
 def phase_gate_mask(recogniser, trials: list, sample_rate: float) -> np.ndarray:
     """``(n_trials, T)`` bool: where the default :class:`~softgrasp_gym.wrappers.PhaseGate`
     lets a decision count, from the recogniser's causal reading of each trial."""
+    from softgrasp_gym.datasets.primitive_episodes import INPUT_SETS
     from softgrasp_gym.wrappers.recognised_primitive import PhaseGate, primitive_times
 
-    glove = np.stack([t.imu.reshape(len(t.time), -1) for t in trials])
-    x = glove if recogniser.inputs == "glove" else np.concatenate([glove, np.stack([t.closure for t in trials])[..., None]], -1)
+    x = np.stack([np.concatenate([TRIAL_SIGNALS[key](t) for key in INPUT_SETS[recogniser.inputs]], -1) for t in trials])
     probs = recogniser.sequences(x)
     times = primitive_times(probs, 1.0 / sample_rate)
     return PhaseGate().allowed(probs.reshape(-1, probs.shape[-1]), times.reshape(-1)).reshape(times.shape)
