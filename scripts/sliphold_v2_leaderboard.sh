@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Every SlipHold-v2 leaderboard entry (leaderboards/specs/SlipHold-v2.yml, 200 episodes), in stages:
 #
-#   scripts/sliphold_v2_leaderboard.sh [baselines|trigger|lead|ppo|predictor|curves]...   (WORKERS=2 in the environment)
+#   scripts/sliphold_v2_leaderboard.sh [baselines|winnable|trigger|lead|ppo|predictor|curves]...   (WORKERS=2 in the environment)
 #
-#   baselines  the fixed grips, the fragile-flag rule and the three privileged reactions
+#   baselines  the fixed grips, the fragile-flag rule and the three privileged reactions, with
+#              their episode records
+#   winnable   the episodes none of them wins (scripts/winnable_episodes.py)
 #   trigger    PredictorTrigger with the v1 GRU
 #   lead       that GRU's warning on the nominal grip's episodes (scripts/trigger_lead.py)
 #   ppo        PPO, 5 training seeds at agents/hyperparams/ppo.yml's budget, each exported as a
@@ -42,8 +44,11 @@ stage() {
   case $1 in
     baselines)
       for policy in no_reaction max_grip fragile_flag privileged_disturbance privileged_disturbance_late privileged_slip_onset; do
-        board --entry "$policy" --policy "$policy"
+        board --entry "$policy" --policy "$policy" --episode-records
       done ;;
+    winnable) timed python scripts/winnable_episodes.py --task SlipHold-v2 --entries no_reaction max_grip fragile_flag \
+                privileged_disturbance privileged_disturbance_late privileged_slip_onset \
+                --out docs/leaderboard/SlipHold-v2-winnable.json ;;
     trigger) board --entry predictor_trigger_v1 --policy predictor_trigger --predictor "$PREDICTOR" ;;
     lead) timed python scripts/trigger_lead.py --task SlipHold-v2 --predictor "$PREDICTOR" \
             --out docs/leaderboard/SlipHold-v2-trigger-lead.json ;;
@@ -51,8 +56,8 @@ stage() {
     predictor) train_and_enter ppo-predictor ppo+predictor --predictor-observation "$PREDICTOR" ;;
     curves) timed python scripts/learning_curves.py --runs "$RUNS/ppo" "$RUNS/ppo-predictor" \
               --labels PPO "PPO + predictor" --out docs/leaderboard/SlipHold-v2-learning.png ;;
-    *) echo "unknown stage $1; expected baselines, trigger, lead, ppo, predictor or curves" >&2; exit 2 ;;
+    *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor or curves" >&2; exit 2 ;;
   esac
 }
-if [ $# -eq 0 ]; then set -- baselines trigger lead ppo predictor curves; fi
+if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves; fi
 for s in "$@"; do stage "$s"; done

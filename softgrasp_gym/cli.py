@@ -86,6 +86,8 @@ def _add_agent_parsers(sub) -> None:
     run.add_argument("--episodes", type=positive_int, default=None, help="override the spec's count (smoke tests)")
     _add_backend_arguments(run, "episode chunks")
     run.add_argument("--resume", action="store_true", help="continue a killed run from its finished episode chunks")
+    run.add_argument("--episode-records", action="store_true",
+                     help="also write every episode's record, a JSON line each, to <entry>.episodes.jsonl")
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     render = bsub.add_parser("render", help="write leaderboards/README.md (and a web site) from every results file")
     render.add_argument("--root", type=pathlib.Path, default=pathlib.Path("leaderboards"))
@@ -159,7 +161,7 @@ def _run_agents(args) -> int:
         print(run_entry(args.task, args.entry, args.policy, root=args.root, group=args.group,
                         predictor=args.predictor, episodes=args.episodes, trust_pickle=args.trust_pickle,
                         backend=args.backend, workers=args.workers, address=args.address, resume=args.resume,
-                        progress=not args.no_progress))
+                        progress=not args.no_progress, episode_records=args.episode_records))
     else:
         from softgrasp_gym.leaderboard import render
 

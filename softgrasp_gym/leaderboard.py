@@ -352,8 +352,9 @@ def write_results(spec: BenchmarkSpec, policy: str, group: str | None, seeds: li
 def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = "leaderboards",
               group: str | None = None, predictor: str | None = None, episodes: int | None = None,
               trust_pickle: bool = False, backend: str = "local", workers: int = 1, address: str | None = None,
-              resume: bool = False, progress: bool = False) -> pathlib.Path:
-    """Evaluate ``policy`` on the task's protocol and write ``results/<task>/<entry>.json``.
+              resume: bool = False, progress: bool = False, episode_records: bool = False) -> pathlib.Path:
+    """Evaluate ``policy`` on the task's protocol and write ``results/<task>/<entry>.json``
+    (with ``episode_records`` also ``<entry>.episodes.jsonl``, a record per episode).
 
     ``policy`` is a baseline name, a safe policy directory, or with ``trust_pickle`` an SB3
     zip (:func:`softgrasp_gym.agents.evaluation.load_policy`). ``episodes`` overrides the
@@ -383,7 +384,8 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     results = run_chunks(_run_chunk, (policy, spec.env_id, spec.options, spec.root_seed, predictor, trust_pickle),
                          chunks, headers, path, resume=resume, backend=backend, workers=workers, address=address,
                          progress=progress, desc=f"{spec.task} {entry}")
-    write_results(spec, loaded.name, group, seeds, results, path, privileged=loaded.privileged)
+    write_results(spec, loaded.name, group, seeds, results, path, privileged=loaded.privileged,
+                  episode_records=episode_records)
     return path
 
 

@@ -199,3 +199,17 @@ def test_privileged_references_are_listed_apart_and_not_ranked(root):
     assert "privileged references" in text
     table = next(t for t in leaderboard.load_tables(root) if t.spec.task == TASK)
     assert [d["entry"] for d in table.ranked] == ["learner", "fixed"] and [d["entry"] for d in table.references] == ["ceiling"]
+
+
+def test_episode_records_are_written_beside_the_results_on_request(root):
+    from softgrasp_gym import cli
+
+    assert cli.main(["leaderboard", "run", "--root", str(root), "--task", TASK, "--entry", "fixed", "--policy",
+                     "no_reaction", "--episodes", "2", "--episode-records", "--no-progress"]) == 0  # fmt: skip
+    folder = root / "results" / TASK
+    doc = json.loads((folder / "fixed.json").read_text())
+    records = [json.loads(line) for line in (folder / "fixed.episodes.jsonl").read_text().splitlines()]
+    assert [r["seed"] for r in records] == doc["seeds"]
+    assert doc["metrics"]["success_rate"]["value"] == pytest.approx(np.mean([r["success"] for r in records]))
+    leaderboard.run_entry(TASK, "plain", "no_reaction", root=root, episodes=1)
+    assert not (folder / "plain.episodes.jsonl").exists()

@@ -1,0 +1,70 @@
+"""Which of a leaderboard's episodes no listed policy wins: the union of the entries' successes,
+episode by episode (from their ``<entry>.episodes.jsonl``, ``leaderboard run --episode-records``).
+
+    python scripts/winnable_episodes.py --task SlipHold-v2 --entries no_reaction max_grip fragile_flag \\
+        privileged_disturbance privileged_disturbance_late privileged_slip_onset \\
+        --out docs/leaderboard/SlipHold-v2-winnable.json
+
+Every entry must have played the same seeds. The report gives the episodes won by at least one
+entry (with a 95 % Wilson interval), each entry's wins that no other entry has, and every
+episode that none wins (seed, object, scenario, fragile, how each entry lost it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+
+from softgrasp_gym.io import atomic_write_text
+from softgrasp_gym.leaderboard import git_commit, wilson
+
+
+def load_records(folder: pathlib.Path, entry: str) -> list[dict]:
+    path = folder / f"{entry}.episodes.jsonl"
+    if not path.is_file():
+        raise SystemExit(f"{path} is missing: run the entry with `leaderboard run --episode-records`")
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def outcome(record: dict) -> str:
+    if record["success"]:
+        return "held"
+    return "crushed" if record["crushed"] else "dropped" if record["dropped"] else "lost"
+
+
+def report(records: dict[str, list[dict]]) -> dict:
+    """The union of successes over ``records`` (entry -> records, same seeds in the same order)."""
+    seeds = {entry: [r["seed"] for r in rs] for entry, rs in records.items()}
+    first = next(iter(seeds.values()))
+    if any(s != first for s in seeds.values()):
+        raise SystemExit(f"the entries played different seeds: {sorted(seeds)}")
+    won = [any(rs[i]["success"] for rs in records.values()) for i in range(len(first))]
+    only = {entry: sum(rs[i]["success"] and sum(o[i]["success"] for o in records.values()) == 1 for i in range(len(first)))
+            for entry, rs in records.items()}  # fmt: skip
+    example = next(iter(records.values()))
+    unwon = [{"seed": example[i]["seed"], "object": example[i]["object"], "scenario": example[i]["scenario"],
+              "fragile": example[i]["fragile"], "outcomes": {e: outcome(rs[i]) for e, rs in records.items()}}
+             for i in range(len(first)) if not won[i]]  # fmt: skip
+    k, n = sum(won), len(won)
+    return {"episodes": n, "won_by_some_entry": {"k": k, "value": k / n, "ci95": list(wilson(k, n))},
+            "only_this_entry_wins": only, "won_by_no_entry": unwon}  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--task", required=True)
+    parser.add_argument("--entries", nargs="+", required=True)
+    parser.add_argument("--root", type=pathlib.Path, default=pathlib.Path("leaderboards"))
+    parser.add_argument("--out", type=pathlib.Path, required=True)
+    args = parser.parse_args()
+    folder = args.root / "results" / args.task
+    doc = {"task": args.task, "entries": args.entries, "commit": git_commit(),
+           **report({entry: load_records(folder, entry) for entry in args.entries})}  # fmt: skip
+    atomic_write_text(args.out, json.dumps(doc, indent=1) + "\n")
+    print(json.dumps({k: v for k, v in doc.items() if k != "won_by_no_entry"}, indent=1))
+    print(f"{len(doc['won_by_no_entry'])} episodes won by no entry; wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
