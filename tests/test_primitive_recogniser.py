@@ -1,7 +1,9 @@
-"""Action-primitive recognisers (predictor/primitive_recogniser.py) and the shipped LSTM."""
+"""Action-primitive recognisers (predictor/primitive_recogniser.py), their evaluation and the
+shipped networks."""
 
 from __future__ import annotations
 
+import json
 import pathlib
 import shutil
 
@@ -14,13 +16,23 @@ from softgrasp_gym.datasets.primitive_episodes import draw_episode, features, ru
 from softgrasp_gym.physics.primitive_labels import PRIMITIVES
 from softgrasp_gym.predictor.primitive_recogniser import (
     SHIPPED,
+    FramePrimitiveLSTM,
     PrimitiveLSTM,
+    Standardiser,
+    bootstrap_accuracies,
     class_weights,
+    episode_confusions,
+    interval,
     load_recogniser,
     load_shipped,
+    majority_class,
     normalised_accuracy,
+    predict_frames,
     predict_lstm,
+    predict_time_lookup,
     save_recogniser,
+    time_lookup,
+    train_frames,
     train_lstm,
     train_svm,
 )
@@ -137,3 +149,123 @@ def test_altered_shipped_weights_with_a_regenerated_config_are_refused(tmp_path)
     load_recogniser(copy)  # consistent with its own config
     with pytest.raises(ValueError, match="not the shipped"):
         load_shipped(copy)
+
+
+def toy_frames(seed: int, n: int = 3, length: int = 48, size: int = 16):
+    """Frame sequences of 8-sample runs of each label: a bright square whose row is the label."""
+    rng = np.random.default_rng(seed)
+    frames, ys = [], []
+    for _ in range(n):
+        y = (np.arange(length) // 8 % len(PRIMITIVES)).astype(np.int64)
+        f = rng.integers(0, 60, size=(length, size, size, 3), dtype=np.uint8)
+        for t, label in enumerate(y):
+            f[t, 2 * label : 2 * label + 3, 4:12] = 250
+        frames.append(f)
+        ys.append(y)
+    return frames, ys
+
+
+def test_the_frame_model_encodes_each_frame_under_the_papers_lstm():
+    torch.manual_seed(0)
+    model = FramePrimitiveLSTM((48, 48))
+    assert [layer.hidden_size for layer in model.lstm.layers] == [256, 256, 128]
+    assert model.encoder(torch.zeros(5, 3, 48, 48)).shape == (5, 128)
+    x = torch.randn(2, 9, 48, 48, 3)
+    later = x.clone()
+    later[:, 6:] = torch.randn(2, 3, 48, 48, 3)
+    with torch.no_grad():
+        a, b = model(x), model(later)
+    assert a.shape == (2, 9, len(PRIMITIVES))
+    torch.testing.assert_close(a[:, :6], b[:, :6])  # causal
+    assert not torch.allclose(a[:, 6:], b[:, 6:])
+    with torch.no_grad():  # each sequence of the batch is its own
+        torch.testing.assert_close(model(x[1:]), a[1:], atol=1e-5, rtol=0)
+
+
+def test_frame_training_is_seeded_learns_and_round_trips_through_float16_safetensors(tmp_path):
+    frames, ys = toy_frames(0)
+    model, norm, history = train_frames(frames, ys, seed=1, stride=2, epochs=25, batch=1, lr=3e-3)
+    _, _, again = train_frames(frames, ys, seed=1, stride=2, epochs=2, batch=1, lr=3e-3)
+    assert again == history[:2] and history[-1] < 0.5 * history[0]
+    assert norm.mean.shape == (3,) and 0 < norm.mean[0] < 255
+    predicted = predict_frames(model, norm, frames, stride=2)
+    assert [len(p) for p in predicted] == [48, 48, 48]
+    assert all(np.array_equal(p[0::2], p[1::2]) for p in predicted)  # held to the next frame
+    assert normalised_accuracy(np.concatenate(ys), np.concatenate(predicted))[0] > 0.8
+    digest = save_recogniser(tmp_path, model, norm, {"hidden": [256, 256, 128], "stride": 2, "inputs": "frames"})
+    loaded, loaded_norm, config = load_recogniser(tmp_path)
+    assert isinstance(loaded, FramePrimitiveLSTM) and config["sha256"] == digest
+    assert config["kind"] == "frames" and config["frame_size"] == [16, 16] and config["stride"] == 2
+    np.testing.assert_array_equal(loaded_norm.std, norm.std)
+    x = torch.from_numpy(norm(frames[0][::2]))[None]
+    with torch.no_grad():
+        torch.testing.assert_close(loaded(x), model(x), atol=0.05, rtol=0.0)  # float16 weights
+    loaded_predictions = predict_frames(loaded, loaded_norm, frames, stride=2)
+    agree = np.mean(np.concatenate(loaded_predictions) == np.concatenate(predicted))
+    assert agree > 0.97
+    with pytest.raises(ValueError, match="uint8"):
+        train_frames([f.astype(np.float32) for f in frames], ys, seed=0)
+    with pytest.raises(ValueError, match="stride"):
+        train_frames(frames, ys, seed=0, stride=0)
+
+
+def test_the_config_records_inputs_and_layout_and_old_configs_read_as_the_defaults(tmp_path):
+    model = PrimitiveLSTM(4, (8, 8, 8))
+    norm = Standardiser(np.zeros(4, np.float32), np.ones(4, np.float32))
+    save_recogniser(tmp_path, model, norm, {"n_inputs": 4, "hidden": [8, 8, 8], "inputs": "glove+closure",
+                                            "imu_layout": "averta17"})  # fmt: skip
+    config = json.loads((tmp_path / "config.json").read_text())
+    assert (config["kind"], config["inputs"], config["imu_layout"]) == ("glove", "glove+closure", "averta17")
+    old = {k: v for k, v in config.items() if k not in ("kind", "inputs", "imu_layout")}  # as shipped before
+    (tmp_path / "config.json").write_text(json.dumps(old))
+    loaded, _, config = load_recogniser(tmp_path)
+    assert isinstance(loaded, PrimitiveLSTM) and (config["kind"], config["inputs"], config["imu_layout"]) == (
+        "glove", "glove+proprio", "arapi16")
+    (tmp_path / "config.json").write_text(json.dumps({**old, "kind": "video"}))
+    with pytest.raises(ValueError, match="kind"):
+        load_recogniser(tmp_path)
+
+
+def test_episode_bootstrap_intervals():
+    rng = np.random.default_rng(0)
+
+    def episodes(n):
+        ys = [rng.integers(0, 4, size=50) for _ in range(n)]
+        return ys, [np.where(rng.random(50) < 0.7, y, rng.integers(0, 4, size=50)) for y in ys]
+
+    ys, ps = episodes(40)
+    counts = episode_confusions(ys, ps)
+    assert counts.shape == (40, 6, 6) and counts.sum() == 40 * 50
+    point = normalised_accuracy(np.concatenate(ys), np.concatenate(ps))[0]
+    boots = bootstrap_accuracies({"a": counts, "b": counts, "perfect": episode_confusions(ys, ys)}, 500, seed=1)
+    low, high = interval(boots["a"])
+    assert low < point < high and high - low < 0.15
+    assert np.array_equal(boots["a"], boots["b"]) and (boots["perfect"] == 1.0).all()  # paired resamples
+    assert np.array_equal(boots["a"], bootstrap_accuracies({"a": counts}, 500, seed=1)["a"])
+    assert not np.array_equal(boots["a"], bootstrap_accuracies({"a": counts}, 500, seed=2)["a"])
+    same = episode_confusions([ys[0]] * 10, [ps[0]] * 10)  # identical episodes: no spread
+    assert interval(bootstrap_accuracies({"s": same}, 200)["s"]) == pytest.approx(
+        (normalised_accuracy(ys[0], ps[0])[0],) * 2)
+    more = episode_confusions(*episodes(400))
+    wide = np.subtract(*interval(boots["a"])[::-1])
+    narrow = np.subtract(*interval(bootstrap_accuracies({"m": more}, 500)["m"])[::-1])
+    assert narrow < 0.6 * wide  # ten times the episodes: about a third of the width
+    with pytest.raises(ValueError):
+        bootstrap_accuracies({"a": counts, "short": counts[:-1]})
+    with pytest.raises(ValueError):
+        episode_confusions(ys, ps[:-1])
+    with pytest.raises(ValueError):
+        interval(boots["a"], level=1.0)
+
+
+def test_the_sensor_free_baselines():
+    ys = [np.array([0, 1, 1, 2]), np.array([0, 1, 2]), np.array([0, 2, 2, 2, 3])]
+    assert majority_class(ys) == 2
+    table = time_lookup(ys)
+    assert table.tolist() == [0, 1, 2, 2, 3]  # ties: the lowest index
+    balanced = time_lookup(ys, balanced=True)
+    assert balanced[1] == 1 and balanced[0] == 0  # 2 x approach outweighs 1 x close (6 close overall)
+    predicted = predict_time_lookup(table, [2, 7])
+    assert predicted[0].tolist() == [0, 1] and predicted[1].tolist() == [0, 1, 2, 2, 3, 3, 3]
+    with pytest.raises(ValueError):
+        time_lookup([])

@@ -26,14 +26,15 @@ at 48 pixels they carry nothing the recogniser needs. Rendering needs an OpenGL 
 The named input sets of :func:`features` (:data:`INPUT_SETS`): ``glove+proprio`` (the
 glove's newest sample, closure, effort, wrist position and quaternion; the default) and
 ``glove+closure`` (the glove sample and closure only: what every task observes, SlipHold
-and DualArmRecovery included, whose observations have no wrist pose or effort).
+and DualArmRecovery included, whose observations have no wrist pose or effort) and ``glove``
+(the glove sample alone: what the failure predictors' dataset trials record per sample).
 
 File layout (HDF5)::
 
     /                   attributes: schema ("primitive_episodes/2"), root_seed, split,
                         n_episodes, primitives (JSON list), imu_layout, n_imu,
                         imu_channels, sample_rate, frames (bool), frame_size (H, W),
-                        camera (JSON: lookat, distance, azimuth, elevation),
+                        camera (JSON: lookat, distance, azimuth, elevation), max_steps,
                         package_version, mujoco_version
     /episodes/00000     imu (T, n_imu, 6) float32: the newest glove sample (m/s^2, rad/s)
                         closure, effort (T,) float32; wrist_pos (T, 3), wrist_quat (T, 4)
@@ -85,6 +86,7 @@ FRAME_SIZE = (48, 48)  # (height, width) pixels
 INPUT_SETS: dict[str, tuple[str, ...]] = {
     "glove+proprio": SIGNALS,
     "glove+closure": ("imu", "closure"),
+    "glove": ("imu",),
 }
 DEFAULT_INPUTS = "glove+proprio"
 DEFAULT_IMU_LAYOUT = "arapi16"
@@ -108,6 +110,11 @@ def draw_episode(seed: np.random.SeedSequence, split: str) -> dict[str, Any]:
 def _check_layout(imu_layout: str) -> None:
     if imu_layout not in LAYOUTS:
         raise ValueError(f"unknown imu_layout {imu_layout!r}; expected one of {sorted(LAYOUTS)}")
+
+
+def _check_steps(max_steps: int) -> None:
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or not 1 <= max_steps <= MAX_STEPS:
+        raise ValueError(f"max_steps must be an int in [1, {MAX_STEPS}], got {max_steps!r}")
 
 
 def _check_size(frame_size: tuple[int, int]) -> tuple[int, int]:
@@ -137,14 +144,15 @@ class FrameCamera:
 
 
 def run_episode(episode: dict[str, Any], imu_layout: str = DEFAULT_IMU_LAYOUT, frames: bool = False,
-                frame_size: tuple[int, int] = FRAME_SIZE) -> dict[str, np.ndarray]:
-    """Play one drawn episode; its per-sample arrays (the reset's sample first), with
-    ``frame`` (T, H, W, 3) uint8 when ``frames``."""
+                frame_size: tuple[int, int] = FRAME_SIZE, max_steps: int = MAX_STEPS) -> dict[str, np.ndarray]:
+    """Play one drawn episode (at most ``max_steps`` steps); its per-sample arrays (the
+    reset's sample first), with ``frame`` (T, H, W, 3) uint8 when ``frames``."""
     _check_layout(imu_layout)
     frame_size = _check_size(frame_size)
+    _check_steps(max_steps)
     grasp = SCRIPTS[episode["script"]][0]
     env = gym.make("softgrasp/GraspLift-v0", objects=episode["object"], grasp=grasp, imu_layout=imu_layout,
-                   max_episode_steps=MAX_STEPS)  # fmt: skip
+                   max_episode_steps=max_steps)  # fmt: skip
     dt = env.unwrapped.task.control_dt
     if episode["script"] == "grasp":
         policy = ScriptedGrasp("top", dt)
@@ -180,8 +188,9 @@ def run_episode(episode: dict[str, Any], imu_layout: str = DEFAULT_IMU_LAYOUT, f
 
 def generate(path: str | os.PathLike, n_episodes: int, root_seed: int, split: str = "train", *,
              imu_layout: str = DEFAULT_IMU_LAYOUT, frames: bool = False, frame_size: tuple[int, int] = FRAME_SIZE,
-             progress: bool = False) -> pathlib.Path:
-    """Write ``n_episodes`` episodes of a split to an HDF5 file (atomically); its path."""
+             max_steps: int = MAX_STEPS, progress: bool = False) -> pathlib.Path:
+    """Write ``n_episodes`` episodes of a split to an HDF5 file (atomically); its path.
+    ``max_steps`` below :data:`MAX_STEPS` cuts every episode short (for tests)."""
     if split not in SPLITS:
         raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
     if isinstance(n_episodes, bool) or not isinstance(n_episodes, int) or n_episodes < 1:
@@ -192,6 +201,7 @@ def generate(path: str | os.PathLike, n_episodes: int, root_seed: int, split: st
     if not isinstance(frames, bool):
         raise ValueError(f"frames must be a bool, got {frames!r}")
     frame_size = _check_size(frame_size)
+    _check_steps(max_steps)
     seeds = np.random.SeedSequence(root_seed).spawn(n_episodes)
     if progress:
         from tqdm import tqdm
@@ -203,13 +213,13 @@ def generate(path: str | os.PathLike, n_episodes: int, root_seed: int, split: st
             "schema": SCHEMA, "root_seed": root_seed, "split": split, "n_episodes": n_episodes,
             "primitives": json.dumps(PRIMITIVES), "imu_layout": imu_layout, "n_imu": LAYOUTS[imu_layout],
             "imu_channels": "ax ay az gx gy gz", "sample_rate": 70.0, "frames": frames,
-            "frame_size": np.asarray(frame_size, dtype=np.int64), "camera": json.dumps(CAMERA),
+            "frame_size": np.asarray(frame_size, dtype=np.int64), "camera": json.dumps(CAMERA), "max_steps": max_steps,
             "package_version": softgrasp_gym.__version__, "mujoco_version": mujoco.__version__,
         })  # fmt: skip
         for i, seed in enumerate(seeds):
             episode = draw_episode(seed, split)
             group = f.create_group(f"episodes/{i:05d}", track_order=False)
-            for name, array in run_episode(episode, imu_layout, frames, frame_size).items():
+            for name, array in run_episode(episode, imu_layout, frames, frame_size, max_steps).items():
                 chunks = (min(len(array), 64), *array.shape[1:]) if name == "frame" else True
                 group.create_dataset(name, data=array, compression="gzip", chunks=chunks, track_times=False)
             group.attrs.update(episode)
@@ -236,7 +246,7 @@ def load_episodes(path: str | os.PathLike, frames: bool = True) -> tuple[list[di
 def features(episode: dict[str, Any], inputs: str = DEFAULT_INPUTS) -> np.ndarray:
     """Per-sample inputs (T, n) float32 of a named input set (:data:`INPUT_SETS`):
     ``glove+proprio`` 6 n_imu + 9 (glove sample, closure, effort, wrist pose), ``glove+closure``
-    6 n_imu + 1."""
+    6 n_imu + 1, ``glove`` 6 n_imu."""
     if inputs not in INPUT_SETS:
         raise ValueError(f"unknown inputs {inputs!r}; expected one of {sorted(INPUT_SETS)}")
     n = len(episode["label"])
