@@ -216,3 +216,13 @@ def test_predictor_evaluate_reports_the_gated_rule(tmp_path, slip_net, closed_re
     rules = json.loads((tmp_path / "out" / "evaluation.json").read_text())["online"]["trigger_rules"]
     assert PHASE_GATE_RULE.format(recogniser="close") in rules
     assert PHASE_GATE_RULE.format(recogniser="close") in (tmp_path / "out" / "comparison.md").read_text()
+
+
+@pytest.mark.parametrize("env_id", ["softgrasp/SlipHold-v0", "softgrasp/SlipHold-v2", "softgrasp/DualArmRecovery-v0"])
+def test_the_default_recogniser_reads_the_gated_tasks(env_id):
+    from softgrasp_gym.wrappers import DEFAULT_RECOGNISER
+
+    env = RecognisedPrimitive(gym.make(env_id), DEFAULT_RECOGNISER)
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs) and info["primitive"] in PRIMITIVES
+    assert env.recogniser.inputs == "glove"  # DualArmRecovery's closure is the helper's, not the holder's

@@ -51,10 +51,11 @@ def resolve_recogniser(recogniser: Any):
     """``(model, standardiser, config)`` from a shipped name (``predictor/weights/<name>``), a
     directory written by :func:`~softgrasp_gym.predictor.primitive_recogniser.save_recogniser`,
     or such a triple."""
-    from softgrasp_gym.predictor.primitive_recogniser import PrimitiveLSTM, load_recogniser
+    from softgrasp_gym.predictor.primitive_recogniser import CONFIG_DEFAULTS, PrimitiveLSTM, load_recogniser
 
     if isinstance(recogniser, tuple) and len(recogniser) == 3 and isinstance(recogniser[0], PrimitiveLSTM):
-        return recogniser
+        model, norm, config = recogniser
+        return model, norm, {**CONFIG_DEFAULTS, **config}
     if not isinstance(recogniser, (str, os.PathLike)):
         raise ValueError(f"recogniser must be a shipped name, a directory or (model, standardiser, config), got {recogniser!r}")
     path = pathlib.Path(recogniser)
@@ -111,7 +112,6 @@ class StreamingRecogniser:
             for i, layer in enumerate(self.model.layers):
                 out, self._state[i] = layer(out, self._state[i])
             return torch.softmax(self.model.head(out[:, 0]), dim=-1).numpy().astype(np.float32)
-
 
     def sequences(self, x: np.ndarray) -> np.ndarray:
         """Whole recordings at once: ``(n, T, n_inputs)`` -> probabilities ``(n, T, 6)``, each
