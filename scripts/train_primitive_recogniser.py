@@ -3,7 +3,7 @@ of unseen seeds and objects beside the simplest baselines, write the networks an
 
     MUJOCO_GL=egl python scripts/train_primitive_recogniser.py [--train 90] [--test 60]
         [--imu-layout arapi16] [--inputs glove+proprio] [--frames | --no-frames]
-        [--train-seed 1501] [--test-seed 1503] [--epochs 40] [--frame-epochs 30] [--stride 2]
+        [--train-seed 1501] [--test-seed 1503] [--epochs 40] [--frame-epochs 40] [--stride 2]
         [--out softgrasp_gym/predictor/weights/softhand-arapi16-primitive-lstm]
         [--frame-out softgrasp_gym/predictor/weights/softhand-arapi16-primitive-cnn-lstm]
         [--data /tmp/primitive-episodes]
@@ -102,7 +102,7 @@ def main() -> None:
     parser.add_argument("--train-seed", type=int, default=1501)
     parser.add_argument("--test-seed", type=int, default=1503)
     parser.add_argument("--epochs", type=int, default=40)
-    parser.add_argument("--frame-epochs", type=int, default=30)
+    parser.add_argument("--frame-epochs", type=int, default=40)
     parser.add_argument("--stride", type=int, default=2)
     parser.add_argument("--out", default="softgrasp_gym/predictor/weights/softhand-arapi16-primitive-lstm")
     parser.add_argument("--frame-out", default="softgrasp_gym/predictor/weights/softhand-arapi16-primitive-cnn-lstm")

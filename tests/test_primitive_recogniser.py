@@ -16,6 +16,7 @@ from softgrasp_gym.datasets.primitive_episodes import draw_episode, features, ru
 from softgrasp_gym.physics.primitive_labels import PRIMITIVES
 from softgrasp_gym.predictor.primitive_recogniser import (
     SHIPPED,
+    SHIPPED_GATE,
     FramePrimitiveLSTM,
     PrimitiveLSTM,
     Standardiser,
@@ -36,6 +37,16 @@ from softgrasp_gym.predictor.primitive_recogniser import (
     train_lstm,
     train_svm,
 )
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """Train as the script does, on one thread (two threads on a shared, loaded machine ran
+    these tests ~50x slower)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
 
 
 def toy(seed: int, n: int = 3, length: int = 48):
@@ -139,6 +150,20 @@ def test_the_shipped_lstm_recognises_unseen_objects(tmp_path):
     assert normalised_accuracy(y, predicted)[0] > 0.6
 
 
+def test_the_shipped_phase_gate_reads_the_averta17_glove_and_closure():
+    model, norm, config = load_shipped(name=SHIPPED_GATE)
+    assert (config["inputs"], config["imu_layout"], config["n_inputs"]) == ("glove+closure", "averta17", 17 * 6 + 1)
+    assert isinstance(model, PrimitiveLSTM) and len(model.layers) == 3 and model.head.out_features == len(PRIMITIVES)
+    drawn = [draw_episode(s, "test") for s in np.random.SeedSequence(config["test_root_seed"]).spawn(12)]
+    first = {e["script"]: e for e in reversed(drawn)}  # the first test episode of each script
+    episodes = [run_episode(first[name], imu_layout="averta17") for name in sorted(first)]
+    y = np.concatenate([e["label"] for e in episodes])
+    predicted = np.concatenate(predict_lstm(model, norm, [features(e, "glove+closure") for e in episodes]))
+    assert normalised_accuracy(y, predicted)[0] > 0.6  # 0.81 measured
+    with pytest.raises(ValueError, match="unknown shipped"):
+        load_shipped(name="softhand-rbo-primitive-lstm")
+
+
 def test_altered_shipped_weights_with_a_regenerated_config_are_refused(tmp_path):
     copy = tmp_path / SHIPPED
     shutil.copytree(pathlib.Path(softgrasp_gym.__file__).parent / "predictor" / "weights" / SHIPPED, copy)
@@ -149,6 +174,9 @@ def test_altered_shipped_weights_with_a_regenerated_config_are_refused(tmp_path)
     load_recogniser(copy)  # consistent with its own config
     with pytest.raises(ValueError, match="not the shipped"):
         load_shipped(copy)
+
+
+SMALL = (32, 32, 16)  # LSTM sizes of the quick frame tests
 
 
 def toy_frames(seed: int, n: int = 3, length: int = 48, size: int = 16):
@@ -184,15 +212,15 @@ def test_the_frame_model_encodes_each_frame_under_the_papers_lstm():
 
 def test_frame_training_is_seeded_learns_and_round_trips_through_float16_safetensors(tmp_path):
     frames, ys = toy_frames(0)
-    model, norm, history = train_frames(frames, ys, seed=1, stride=2, epochs=25, batch=1, lr=3e-3)
-    _, _, again = train_frames(frames, ys, seed=1, stride=2, epochs=2, batch=1, lr=3e-3)
+    model, norm, history = train_frames(frames, ys, seed=1, stride=2, epochs=15, batch=1, lr=3e-3, hidden=SMALL)
+    _, _, again = train_frames(frames, ys, seed=1, stride=2, epochs=2, batch=1, lr=3e-3, hidden=SMALL)
     assert again == history[:2] and history[-1] < 0.5 * history[0]
-    assert norm.mean.shape == (3,) and 0 < norm.mean[0] < 255
+    assert norm.mean.shape == (16, 16, 3) and norm.std.min() >= 16.0  # a mean image, the floor
     predicted = predict_frames(model, norm, frames, stride=2)
     assert [len(p) for p in predicted] == [48, 48, 48]
     assert all(np.array_equal(p[0::2], p[1::2]) for p in predicted)  # held to the next frame
     assert normalised_accuracy(np.concatenate(ys), np.concatenate(predicted))[0] > 0.8
-    digest = save_recogniser(tmp_path, model, norm, {"hidden": [256, 256, 128], "stride": 2, "inputs": "frames"})
+    digest = save_recogniser(tmp_path, model, norm, {"hidden": list(SMALL), "stride": 2, "inputs": "frames"})
     loaded, loaded_norm, config = load_recogniser(tmp_path)
     assert isinstance(loaded, FramePrimitiveLSTM) and config["sha256"] == digest
     assert config["kind"] == "frames" and config["frame_size"] == [16, 16] and config["stride"] == 2

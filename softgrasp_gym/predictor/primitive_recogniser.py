@@ -12,7 +12,7 @@ DeepDynamicHand encodes each video frame with a CNN and runs three LSTM layers (
 * :class:`FramePrimitiveLSTM`: a small CNN frame encoder (:class:`FrameEncoder`, three strided
   convolutions and a 128-unit projection) under the same LSTM, trained end to end on frame
   sequences taken every ``stride``-th sample (a random phase per episode and epoch), pixels
-  standardised per channel (:func:`train_frames`); :func:`predict_frames` holds each
+  standardised per pixel and channel (:func:`train_frames`); :func:`predict_frames` holds each
   prediction for the ``stride`` samples up to the next frame (causal), so it labels every sample.
 * :func:`train_svm`: the per-frame baseline (scikit-learn's RBF ``SVC``, balanced classes, on a
   seeded subsample of the training frames).
@@ -48,13 +48,24 @@ HIDDEN = (256, 256, 128)
 #: size of its projection (the LSTM's input).
 CONV_CHANNELS = (16, 32, 32)
 FRAME_FEATURES = 128
+#: Floor of the frames' per-pixel deviation (of 255): pixels that hardly change in training
+#: (table, background) are not amplified into noise.
+PIXEL_STD_FLOOR = 16.0
 KINDS = ("glove", "frames")
 #: What a config without the keys means (the recogniser shipped before they were recorded).
 CONFIG_DEFAULTS = {"kind": "glove", "inputs": "glove+proprio", "imu_layout": "arapi16"}
-#: The shipped recogniser (``weights/<name>/``, written by scripts/train_primitive_recogniser.py)
-#: and the sha256 of its weights, recorded here: a regenerated config beside altered weights fails.
+#: The shipped recognisers (``weights/<name>/``, written by scripts/train_primitive_recogniser.py)
+#: and the sha256 of their weights, recorded here: a regenerated config beside altered weights
+#: fails. SHIPPED is the glove LSTM on glove + proprioception, SHIPPED_GATE the phase gate's
+#: (averta17 glove + closure), SHIPPED_FRAMES the CNN+LSTM on frames.
 SHIPPED = "softhand-arapi16-primitive-lstm"
-SHIPPED_SHA256 = "14b83fd73266e329053495bf4ac9b0698c4ce9241b1772dab4b1b1b0c6c61cf7"
+SHIPPED_GATE = "softhand-averta17-primitive-gate"
+SHIPPED_FRAMES = "softhand-arapi16-primitive-cnn-lstm"
+SHIPPED_SHA256S = {
+    SHIPPED: "14b83fd73266e329053495bf4ac9b0698c4ce9241b1772dab4b1b1b0c6c61cf7",
+    SHIPPED_GATE: "7343d7c5e434b1e01330f67585c9118fbbb772ec55a057b3d8082df6a271d0f1",
+}
+SHIPPED_SHA256 = SHIPPED_SHA256S[SHIPPED]
 
 
 class PrimitiveLSTM(nn.Module):
@@ -110,21 +121,21 @@ class FramePrimitiveLSTM(nn.Module):
 
 @dataclasses.dataclass(frozen=True)
 class Standardiser:
-    """Per-input mean and deviation of the training samples (deviation floored at 1e-6); for
-    frames, per colour channel of the pixels."""
+    """Per-input mean and deviation of the training samples (deviation floored at ``floor``,
+    1e-6 by default); for frames, per pixel and colour channel (``(H, W, 3)``)."""
 
     mean: np.ndarray
     std: np.ndarray
 
     @classmethod
-    def fit(cls, sequences: list[np.ndarray]) -> Standardiser:
+    def fit(cls, sequences: list[np.ndarray], floor: float = 1e-6) -> Standardiser:
         n, total, squares = 0, 0.0, 0.0
         for s in sequences:  # one at a time in float64: frames would not fit at once
             x = s.reshape(-1, s.shape[-1]).astype(np.float64)
             n, total, squares = n + len(x), total + x.sum(axis=0), squares + np.square(x).sum(axis=0)
         mean = total / n
         std = np.sqrt(np.maximum(squares / n - mean**2, 0.0))
-        return cls(mean.astype(np.float32), np.maximum(std, 1e-6).astype(np.float32))
+        return cls(mean.astype(np.float32), np.maximum(std, floor).astype(np.float32))
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return ((x - self.mean) / self.std).astype(np.float32)
@@ -148,13 +159,14 @@ def _check_training(inputs: list, labels: list, epochs: int, batch: int) -> None
 
 
 def train_lstm(inputs: list[np.ndarray], labels: list[np.ndarray], seed: int, epochs: int = 30,
-               batch: int = 8, lr: float = 2e-3, progress: bool = False) -> tuple[PrimitiveLSTM, Standardiser, list[float]]:
+               batch: int = 8, lr: float = 2e-3, hidden: tuple[int, ...] = HIDDEN,
+               progress: bool = False) -> tuple[PrimitiveLSTM, Standardiser, list[float]]:
     """Train on whole episodes (padded, masked); the model, its standardiser and the loss per epoch."""
     _check_training(inputs, labels, epochs, batch)
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     norm = Standardiser.fit(inputs)
-    model = PrimitiveLSTM(inputs[0].shape[1])
+    model = PrimitiveLSTM(inputs[0].shape[1], tuple(hidden))
     optimiser = torch.optim.Adam(model.parameters(), lr=lr)
     loss_fn = nn.CrossEntropyLoss(weight=torch.tensor(class_weights(labels), dtype=torch.float32), ignore_index=-1)
     history = []
@@ -197,11 +209,15 @@ def predict_lstm(model: PrimitiveLSTM, norm: Standardiser, inputs: list[np.ndarr
 
 
 def train_frames(frames: list[np.ndarray], labels: list[np.ndarray], seed: int, stride: int = 3, epochs: int = 10,
-                 batch: int = 8, lr: float = 1e-3, progress: bool = False) -> tuple[FramePrimitiveLSTM, Standardiser, list[float]]:
+                 batch: int = 4, lr: float = 2e-3, hidden: tuple[int, ...] = HIDDEN,
+                 progress: bool = False) -> tuple[FramePrimitiveLSTM, Standardiser, list[float]]:
     """Train a :class:`FramePrimitiveLSTM` end to end on episodes of ``(T, H, W, 3)`` uint8
     frames, every ``stride``-th sample from a random phase (drawn per episode and epoch);
-    class-balanced cross-entropy as :func:`train_lstm`. The model, its per-channel pixel
-    standardiser and the loss per epoch."""
+    class-balanced cross-entropy as :func:`train_lstm`. Pixels are standardised per pixel and
+    channel (the training frames' mean image; deviation floored at :data:`PIXEL_STD_FLOOR`):
+    with one mean per channel, the table that fills most of the frame drowned the hand and
+    the loss stayed at ln 6 for 30 epochs (measured on a development set, not the test
+    episodes). The model, its standardiser and the loss per epoch."""
     _check_training(frames, labels, epochs, batch)
     if stride < 1:
         raise ValueError(f"stride must be >= 1, got {stride}")
@@ -209,8 +225,10 @@ def train_frames(frames: list[np.ndarray], labels: list[np.ndarray], seed: int, 
         raise ValueError("frames must be (T, H, W, 3) uint8 arrays")
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
-    norm = Standardiser.fit([f[::stride] for f in frames])
-    model = FramePrimitiveLSTM(frames[0].shape[1:3])
+    shape = frames[0].shape[1:]
+    flat = Standardiser.fit([f[::stride].reshape(len(f[::stride]), -1) for f in frames], floor=PIXEL_STD_FLOOR)
+    norm = Standardiser(flat.mean.reshape(shape), flat.std.reshape(shape))
+    model = FramePrimitiveLSTM(frames[0].shape[1:3], tuple(hidden))
     optimiser = torch.optim.Adam(model.parameters(), lr=lr)
     loss_fn = nn.CrossEntropyLoss(weight=torch.tensor(class_weights(labels), dtype=torch.float32), ignore_index=-1)
     history = []
@@ -385,11 +403,14 @@ def load_recogniser(directory: str | pathlib.Path) -> tuple[PrimitiveLSTM | Fram
     return model, Standardiser(tensors["norm.mean"].numpy(), tensors["norm.std"].numpy()), config
 
 
-def load_shipped(directory: str | pathlib.Path | None = None) -> tuple[PrimitiveLSTM, Standardiser, dict]:
-    """The shipped recogniser (from ``directory``, default the package's copy), its weights
-    checked against :data:`SHIPPED_SHA256`."""
-    directory = pathlib.Path(directory) if directory is not None else pathlib.Path(__file__).parent / "weights" / SHIPPED
+def load_shipped(directory: str | pathlib.Path | None = None, name: str = SHIPPED):
+    """A shipped recogniser ``name`` (from ``directory``, default the package's copy), its
+    weights checked against :data:`SHIPPED_SHA256S`."""
+    if name not in SHIPPED_SHA256S:
+        raise ValueError(f"unknown shipped recogniser {name!r}; expected one of {sorted(SHIPPED_SHA256S)}")
+    directory = pathlib.Path(directory) if directory is not None else pathlib.Path(__file__).parent / "weights" / name
     model, norm, config = load_recogniser(directory)
-    if config["sha256"] != SHIPPED_SHA256:
-        raise ValueError(f"{directory} is not the shipped recogniser (sha256 {config['sha256']}, expected {SHIPPED_SHA256})")
+    if config["sha256"] != SHIPPED_SHA256S[name]:
+        raise ValueError(f"{directory} is not the shipped recogniser {name} (sha256 {config['sha256']}, "
+                         f"expected {SHIPPED_SHA256S[name]})")  # fmt: skip
     return model, norm, config
