@@ -224,12 +224,20 @@ def validate_results(doc: Any, spec: BenchmarkSpec | None = None, where: str = "
             raise ValueError(f"{where}: metrics {sorted(doc['metrics'])} differ from the spec's")
 
 
+#: Folders of the results that the scripts write (and commit): a changed file there is an output
+#: of the run, not a change to what produced it, so it does not make the tree "dirty".
+OUTPUT_FOLDERS = ("leaderboards/results", "docs")
+
+
 def git_commit() -> str:
+    """The checkout's commit, ``-dirty`` if a tracked file outside :data:`OUTPUT_FOLDERS`
+    differs from it (``unknown`` outside a git checkout)."""
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
-                             cwd=pathlib.Path(__file__).parent)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                               text=True, cwd=pathlib.Path(__file__).parent).stdout.strip()
+        root = pathlib.Path(__file__).parent
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True, cwd=root)
+        outputs = [f":(top,exclude){folder}" for folder in OUTPUT_FOLDERS]
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ":(top)", *outputs],
+                               capture_output=True, text=True, cwd=root).stdout.strip()
         return out.stdout.strip() + ("-dirty" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
