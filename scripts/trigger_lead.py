@@ -63,9 +63,10 @@ def _lead(warned: list[dict], seed: int) -> dict | None:
     return {"median": float(np.median(leads)), "mean": float(leads.mean()), "ci95_mean": [low, high], "n": len(leads)}
 
 
-def summary(records: list[dict], seed: int) -> dict:
-    """Drops warned (by any trigger, and by one after the disturbance started: a trigger
-    before it has nothing to foresee), their lead, and triggers on held episodes."""
+def summary(records: list[dict], seed: int, clock: bool = True) -> dict:
+    """Drops warned (by any trigger, and with the privileged disturbance ``clock`` by one after
+    the disturbance started: a trigger before it has nothing to foresee; None without it),
+    their lead, and triggers on held episodes."""
     drops = [r for r in records if r["dropped"]]
     held = [r for r in records if r["held"]]
     warned = [r for r in drops if r["trigger"] is not None]
@@ -76,10 +77,10 @@ def summary(records: list[dict], seed: int) -> dict:
         "episodes": len(records), "drops": len(drops), "held": len(held),
         "drops_warned": _rate(len(warned), len(drops)),
         "lead_s": _lead(warned, seed),
-        "drops_warned_after_the_disturbance_start": _rate(len(informed), len(drops)),
-        "lead_after_the_disturbance_start_s": _lead(informed, seed),
+        "drops_warned_after_the_disturbance_start": _rate(len(informed), len(drops)) if clock else None,
+        "lead_after_the_disturbance_start_s": _lead(informed, seed) if clock else None,
         "false_trigger_rate": _rate(sum(r["trigger"] is not None for r in held), len(held)),
-        "triggers_before_any_disturbance": _rate(len(early), len(triggered)),
+        "triggers_before_any_disturbance": _rate(len(early), len(triggered)) if clock else None,
         "first_trigger_s": min((r["trigger"] for r in triggered), default=None),
     }
 
@@ -101,7 +102,7 @@ def main() -> None:
     records = [play(env, seed) for seed in tqdm(seeds, desc=f"{args.task} trigger lead", unit="episode")]
     doc = {"task": args.task, "env_id": spec.env_id, "predictor": args.predictor, "phase_gate": args.phase_gate,
            "root_seed": spec.root_seed,
-           "commit": git_commit(), "summary": summary(records, spec.root_seed),
+           "commit": git_commit(), "summary": summary(records, spec.root_seed, "disturbance" in env.observation_space.spaces),
            "records": records}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(doc, indent=1) + "\n")
