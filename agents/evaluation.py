@@ -54,13 +54,13 @@ def _setup(observation: Any, where: str) -> ObservationSetup:
     """The observation wrappers a run recorded (``run.json`` or ``policy.json``)."""
     valid = (
         isinstance(observation, dict)
-        and set(observation) <= {"imu_window", "predictor"}
+        and set(observation) <= {"imu_window", "predictor", "phase_gate"}
         and (observation.get("imu_window") is None or type(observation["imu_window"]) is int)
-        and (observation.get("predictor") is None or isinstance(observation["predictor"], str))
+        and all(observation.get(key) is None or isinstance(observation[key], str) for key in ("predictor", "phase_gate"))
     )
     if not valid:
-        raise ValueError(f"{where}: 'observation' must be {{'imu_window': int or null, 'predictor': str or null}}, "
-                         f"got {observation!r}")
+        raise ValueError(f"{where}: 'observation' must be {{'imu_window': int or null, 'predictor': str or null, "
+                         f"'phase_gate': str or null}}, got {observation!r}")
     return ObservationSetup(**observation)
 
 

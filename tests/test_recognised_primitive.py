@@ -226,3 +226,14 @@ def test_the_default_recogniser_reads_the_gated_tasks(env_id):
     obs, info = env.reset(seed=0)
     assert env.observation_space.contains(obs) and info["primitive"] in PRIMITIVES
     assert env.recogniser.inputs == "glove"  # DualArmRecovery's closure is the helper's, not the holder's
+
+
+def test_a_recorded_observation_setup_reads_back_with_its_gate():
+    import dataclasses
+
+    from softgrasp_gym.agents.evaluation import _setup
+
+    for setup in (ObservationSetup(), ObservationSetup(imu_window=5, predictor="p", phase_gate="g")):
+        assert _setup(dataclasses.asdict(setup), "run.json") == setup
+    with pytest.raises(ValueError, match="'phase_gate': str or null"):
+        _setup({"predictor": "p", "phase_gate": 3}, "run.json")
