@@ -16,6 +16,7 @@ from softgrasp_gym.datasets.primitive_episodes import draw_episode, features, ru
 from softgrasp_gym.physics.primitive_labels import PRIMITIVES
 from softgrasp_gym.predictor.primitive_recogniser import (
     SHIPPED,
+    SHIPPED_FRAMES,
     SHIPPED_GATE,
     FramePrimitiveLSTM,
     PrimitiveLSTM,
@@ -162,6 +163,18 @@ def test_the_shipped_phase_gate_reads_the_averta17_glove_and_closure():
     assert normalised_accuracy(y, predicted)[0] > 0.6  # 0.81 measured
     with pytest.raises(ValueError, match="unknown shipped"):
         load_shipped(name="softhand-rbo-primitive-lstm")
+
+
+def test_the_shipped_frame_recogniser_reads_rendered_frames():
+    model, norm, config = load_shipped(name=SHIPPED_FRAMES)
+    assert isinstance(model, FramePrimitiveLSTM) and config["kind"] == "frames" and config["frame_size"] == [48, 48]
+    assert norm.mean.shape == (48, 48, 3) and [layer.hidden_size for layer in model.lstm.layers] == [256, 256, 128]
+    drawn = [draw_episode(s, "test") for s in np.random.SeedSequence(config["test_root_seed"]).spawn(12)]
+    push = next(e for e in drawn if e["script"] == "push")  # the first test push
+    episode = run_episode(push, frames=True, max_steps=300)  # rest, approach, slide
+    (predicted,) = predict_frames(model, norm, [episode["frame"]], config["stride"])
+    assert predicted.shape == episode["label"].shape
+    assert np.mean(predicted == episode["label"]) > 0.8  # 0.90 measured (it misses the rest)
 
 
 def test_altered_shipped_weights_with_a_regenerated_config_are_refused(tmp_path):
