@@ -175,14 +175,20 @@ def train_lstm(inputs: list[np.ndarray], labels: list[np.ndarray], seed: int, ep
         total = 0.0
         for chunk in np.array_split(rng.permutation(len(inputs)), max(1, len(inputs) // batch)):
             x, y = _pad([norm(inputs[i]) for i in chunk], [labels[i] for i in chunk])
-            optimiser.zero_grad()
-            loss = loss_fn(model(x).reshape(-1, len(PRIMITIVES)), y.reshape(-1))
-            loss.backward()
-            nn.utils.clip_grad_norm_(model.parameters(), 1.0)
-            optimiser.step()
-            total += loss.item() * len(chunk)
+            total += _step(model, optimiser, loss_fn, x, y) * len(chunk)
         history.append(total / len(inputs))
     return model, norm, history
+
+
+def _step(model: nn.Module, optimiser: torch.optim.Optimizer, loss_fn: nn.Module, x: torch.Tensor,
+          y: torch.Tensor) -> float:
+    """One optimiser step on a padded batch (gradient norm clipped at 1); its loss."""
+    optimiser.zero_grad()
+    loss = loss_fn(model(x).reshape(-1, len(PRIMITIVES)), y.reshape(-1))
+    loss.backward()
+    nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+    optimiser.step()
+    return loss.item()
 
 
 def _epochs(epochs: int, progress: bool, name: str):
@@ -240,12 +246,7 @@ def train_frames(frames: list[np.ndarray], labels: list[np.ndarray], seed: int, 
             phases = rng.integers(stride, size=len(chunk))
             x, y = _pad([norm(frames[i][p::stride]) for i, p in zip(chunk, phases)],
                         [labels[i][p::stride] for i, p in zip(chunk, phases)])  # fmt: skip
-            optimiser.zero_grad()
-            loss = loss_fn(model(x).reshape(-1, len(PRIMITIVES)), y.reshape(-1))
-            loss.backward()
-            nn.utils.clip_grad_norm_(model.parameters(), 1.0)
-            optimiser.step()
-            total += loss.item() * len(chunk)
+            total += _step(model, optimiser, loss_fn, x, y) * len(chunk)
         history.append(total / len(frames))
     return model, norm, history
 
