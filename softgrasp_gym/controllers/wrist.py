@@ -8,6 +8,8 @@ a bounded force by the mount's impedance rather than wound up.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -21,7 +23,7 @@ WORKSPACE_HIGH = np.array([0.35, 0.35, 0.5])
 def rotate_quat(quat: np.ndarray, rotvec: np.ndarray) -> np.ndarray:
     """Apply a world-frame rotation vector to a unit quaternion (wxyz)."""
     delta = np.empty(4)
-    angle = float(np.linalg.norm(rotvec))
+    angle = math.sqrt(rotvec.dot(rotvec))  # np.linalg.norm's value, without its per-call cost
     if angle < 1e-12:
         return quat.copy()
     mujoco.mju_axisAngle2Quat(delta, rotvec / angle, angle)
@@ -37,7 +39,6 @@ def move_wrist(sim, velocity: np.ndarray, hand: str | None = None) -> None:
     pos, quat = sim.wrist_target(hand)
     wrist, _ = sim.wrist_pose(hand)
     pos = pos + velocity[:3] * MAX_WRIST_SPEED * dt
-    pos = np.clip(pos, wrist - MAX_TARGET_LEAD, wrist + MAX_TARGET_LEAD)
-    pos = np.clip(pos, WORKSPACE_LOW, WORKSPACE_HIGH)
+    pos = pos.clip(wrist - MAX_TARGET_LEAD, wrist + MAX_TARGET_LEAD).clip(WORKSPACE_LOW, WORKSPACE_HIGH)
     quat = rotate_quat(quat, velocity[3:6] * MAX_WRIST_ROTATION_SPEED * dt)
     sim.set_wrist_target(pos, quat, hand)

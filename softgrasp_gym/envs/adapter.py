@@ -33,7 +33,7 @@ def check_action(action: Any, space: spaces.Box | spaces.Discrete) -> np.ndarray
     if not np.isfinite(array).all():
         bad = np.flatnonzero(~np.isfinite(array)).tolist()
         raise ValueError(f"action contains NaN or inf at indices {bad}: {array.tolist()}")
-    return np.clip(array, space.low, space.high)
+    return array.clip(space.low, space.high)
 
 
 def _check_discrete(action: Any, space: spaces.Discrete) -> np.ndarray:

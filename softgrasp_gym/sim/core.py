@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import mujoco
 import numpy as np
@@ -25,6 +25,7 @@ from softgrasp_gym.models.scene import SINGLE_OBJECT, Manipulator, SceneBlueprin
 from softgrasp_gym.sensors.imu import IMUGlove
 from softgrasp_gym.sensors.noise import IMUNoiseSpec
 from softgrasp_gym.sim.mounts import ArmWrist, FloatingWrist, make_wrist
+from softgrasp_gym.sim.scalar import norm
 
 
 class PhysicsError(RuntimeError):
@@ -62,6 +63,7 @@ class ObjectPlacement:
 
 @dataclasses.dataclass
 class _Hand:
+    name: str
     handles: HandHandles
     wrist: FloatingWrist | ArmWrist
     max_force: float
@@ -70,6 +72,7 @@ class _Hand:
 
 @dataclasses.dataclass
 class _Object:
+    name: str
     kind: str
     body: int
     geoms: np.ndarray
@@ -79,6 +82,33 @@ class _Object:
     dof: int
     qpos_adr: int
     tether: int
+
+
+class _ContactScan(NamedTuple):
+    """One hand's contacts with one object in one physics state."""
+
+    touching: np.ndarray  # (parts,) bool: which of the hand's parts touch the object
+    on_table: bool  # the object touches the table
+    ids: list[int]  # indices into data.contact of the hand-object contacts, ascending
+    efc_address: list[int]  # their first constraint rows (-1: excluded from the solver)
+
+
+NOT_INVOLVED, OBJECT_ON_TABLE = -1, -2  # pair codes of contacts that are not the hand's
+
+
+def _pair_codes(model: mujoco.MjModel, hand: _Hand, obj: _Object, table_geom: int) -> list[list[int]]:
+    """``[geom1][geom2]``: the code of a contact between two geoms, the touching part of ``hand``
+    (>= 0) for a hand-object contact, OBJECT_ON_TABLE for an object-table one, else
+    NOT_INVOLVED."""
+    part = hand.handles.geom_to_part
+    other_code = np.where(part >= 0, part, NOT_INVOLVED)
+    other_code[table_geom] = OBJECT_ON_TABLE
+    codes = np.full((model.ngeom, model.ngeom), NOT_INVOLVED, dtype=np.int64)
+    # the object's geom first or second in the pair: the code is the other geom's
+    codes[obj.geoms, :] = other_code[None, :]
+    second = ~obj.is_geom
+    codes[np.ix_(second, obj.geoms)] = other_code[second][:, None]
+    return codes.tolist()  # looked up per contact in Python: faster than numpy on a few contacts
 
 
 @dataclasses.dataclass
@@ -92,6 +122,9 @@ class _Compiled:
     is_hand_geom: np.ndarray  # geom of any hand
     is_object_geom: np.ndarray  # geom of any object
     arms: tuple[ArmWrist, ...]  # the hands' wrists that are on arms
+    zero_qpos: np.ndarray  # zeros (nq,) and (nv,): the finiteness test's dot products
+    zero_qvel: np.ndarray
+    pair_codes: dict[tuple[str, str], list[list[int]]] = dataclasses.field(default_factory=dict)  # by hand, object
 
 
 def _only(entities: Mapping, name: str | None, kind: str):
@@ -114,6 +147,7 @@ def _compile(manipulators, object_types: tuple[str, ...], layout: str, scene: Sc
     for name, mb in blueprint.manipulators.items():
         handles = mb.hand.bind(model)
         hands[name] = _Hand(
+            name=name,
             handles=handles,
             wrist=make_wrist(model, mb.mount),
             max_force=float(model.actuator_forcerange[handles.actuator_id, 1]),
@@ -124,6 +158,7 @@ def _compile(manipulators, object_types: tuple[str, ...], layout: str, scene: Sc
         body = model.body(ob.body).id
         geoms = np.array([model.geom(g).id for g in ob.geoms])
         objects[name] = _Object(
+            name=name,
             kind=blueprint.object_types[name],
             body=body,
             geoms=geoms,
@@ -144,6 +179,8 @@ def _compile(manipulators, object_types: tuple[str, ...], layout: str, scene: Sc
         is_hand_geom=np.logical_or.reduce([h.handles.geom_to_part >= 0 for h in hands.values()]),
         is_object_geom=np.logical_or.reduce([o.is_geom for o in objects.values()]),
         arms=tuple(h.wrist for h in hands.values() if isinstance(h.wrist, ArmWrist)),
+        zero_qpos=np.zeros(model.nq),
+        zero_qvel=np.zeros(model.nv),
     )
 
 
@@ -172,12 +209,16 @@ class GraspSimulation:
         self.noise = noise
         self.imu_window = imu_window
         self.control_dt = scene.timestep * scene.n_substeps
+        self._timestep = scene.timestep
         self._cache: dict[tuple[str, ...], _Compiled] = {}
         self._current: _Compiled | None = None
         self.gloves: dict[str, IMUGlove] = {}
         self.n_samples = 0
         self.perturbations: list[Perturbation] = []
-        self._contacts: dict[tuple[str | None, str | None], tuple[np.ndarray, bool]] = {}
+        self._contacts: dict[tuple[str | None, str | None], _ContactScan] = {}
+        self._only_hand: _Hand | None = None  # the scene's hand, object and glove when it has one
+        self._only_object: _Object | None = None
+        self._only_glove: IMUGlove | None = None
 
     # -- episode management -------------------------------------------------------------
     def compiled(self, object_types: str | Sequence[str]) -> _Compiled:
@@ -233,6 +274,9 @@ class GraspSimulation:
             glove = IMUGlove(m, mb.imu_sites, self.noise, self.imu_window, self.control_dt)
             glove.reset(d, rng)
             self.gloves[name] = glove
+        self._only_hand = next(iter(c.hands.values())) if len(c.hands) == 1 else None
+        self._only_object = next(iter(c.objects.values())) if len(c.objects) == 1 else None
+        self._only_glove = next(iter(self.gloves.values())) if len(self.gloves) == 1 else None
         self.n_samples = 0
         self.perturbations = []
 
@@ -243,44 +287,48 @@ class GraspSimulation:
         mapping hand name -> reference.
         """
         c = self._require()
+        m, d = c.model, c.data
         commands = closure_command if isinstance(closure_command, Mapping) else {None: closure_command}
         for name, value in commands.items():
-            c.data.ctrl[self._hand(name).handles.actuator_id] = value
-        c.data.xfrc_applied[:] = 0.0
-        c.data.qfrc_applied[:] = 0.0
+            d.ctrl[self._hand(name).handles.actuator_id] = value
+        d.xfrc_applied[:] = 0.0
+        d.qfrc_applied[:] = 0.0
         for perturbation in self.perturbations:
             perturbation.apply(self)
         n = self.scene.n_substeps
         if c.arms:
-            self._check_finite(c, f"before t={c.data.time:.4f} s")  # the arm's IK needs a finite state
+            self._check_finite(c, "before t={time:.4f} s")  # the arm's IK needs a finite state
             for wrist in c.arms:
-                wrist.update(c.model, c.data, self.control_dt)
+                wrist.update(m, d, self.control_dt)
             for _ in range(n):
                 for wrist in c.arms:
-                    wrist.substep(c.model, c.data, n)
-                mujoco.mj_step(c.model, c.data)
+                    wrist.substep(m, d, n)
+                mujoco.mj_step(m, d)
         else:
-            mujoco.mj_step(c.model, c.data, nstep=n)
+            mujoco.mj_step(m, d, nstep=n)
         self._contacts = {}
-        self._check_finite(c, f"at t={c.data.time:.4f} s")
+        self._check_finite(c, "at t={time:.4f} s")
         for name, obj in c.objects.items():
-            velocity = c.data.qvel[obj.dof : obj.dof + 6]
-            speed, spin = float(np.linalg.norm(velocity[:3])), float(np.linalg.norm(velocity[3:]))
+            velocity = d.qvel[obj.dof : obj.dof + 6]
+            speed, spin = norm(velocity[:3]), norm(velocity[3:])
             if speed > MAX_OBJECT_SPEED or spin > MAX_OBJECT_SPIN:
                 raise PhysicsError(
-                    f"{name} ejected at t={c.data.time:.4f} s ({speed:.1f} m/s, {spin:.0f} rad/s): "
+                    f"{name} ejected at t={d.time:.4f} s ({speed:.1f} m/s, {spin:.0f} rad/s): "
                     "contact solver instability"
                 )
         for glove in self.gloves.values():
-            glove.sample(c.data)
+            glove.sample(d)
         self.n_samples += 1
 
     @staticmethod
     def _check_finite(c: _Compiled, when: str) -> None:
-        """PhysicsError on MuJoCo's bad-acceleration warning or a non-finite state."""
-        bad = c.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
-        if bad or not np.isfinite(c.data.qpos).all() or not np.isfinite(c.data.qvel).all():
-            raise PhysicsError(f"simulation diverged {when} (bad qacc warnings: {bad})")
+        """PhysicsError on MuJoCo's bad-acceleration warning or a non-finite state; ``when``
+        says when in the message, ``{time}`` in it standing for the simulation time."""
+        d = c.data
+        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        # x @ 0 is exactly 0 unless an entry of x is inf or NaN (no overflow, unlike a sum)
+        if bad or d.qpos.dot(c.zero_qpos) != 0.0 or d.qvel.dot(c.zero_qvel) != 0.0:
+            raise PhysicsError(f"simulation diverged {when.format(time=d.time)} (bad qacc warnings: {bad})")
 
     def _require(self) -> _Compiled:
         if self._current is None:
@@ -288,9 +336,13 @@ class GraspSimulation:
         return self._current
 
     def _hand(self, name: str | None) -> _Hand:
+        if name is None and self._only_hand is not None:
+            return self._only_hand
         return _only(self._require().hands, name, "hand")
 
     def _object(self, name: str | None) -> _Object:
+        if name is None and self._only_object is not None:
+            return self._only_object
         return _only(self._require().objects, name, "object")
 
     # -- scene ----------------------------------------------------------------------------
@@ -332,7 +384,7 @@ class GraspSimulation:
     @property
     def time(self) -> float:
         """Exact time of the latest IMU sample (s)."""
-        return self.n_samples * self.control_dt - (self.scene.timestep if self.n_samples else 0.0)
+        return self.n_samples * self.control_dt - (self._timestep if self.n_samples else 0.0)
 
     def geom_masks(self) -> tuple[np.ndarray, np.ndarray]:
         """Boolean masks over geoms: belongs to any hand, belongs to any object."""
@@ -343,6 +395,8 @@ class GraspSimulation:
     @property
     def glove(self) -> IMUGlove:
         """The only hand's glove (``gloves[name]`` in a scene with several)."""
+        if self._only_glove is not None:
+            return self._only_glove
         return _only(self.gloves, None, "hand")
 
     def closure(self, hand: str | None = None) -> float:
@@ -395,6 +449,14 @@ class GraspSimulation:
             raise ValueError(f"hand {hand or self.hand_names[0]!r} is on a floating mount, not an arm")
         return wrist
 
+    def wrist_height(self, hand: str | None = None) -> float:
+        """Height of the wrist (m): ``wrist_pose()[0][2]``."""
+        return float(self.data.xpos[self._hand(hand).wrist.body, 2])
+
+    def palm_position(self, hand: str | None = None) -> np.ndarray:
+        """Palm centre position in world: ``palm_frame()[0]``."""
+        return self.data.site_xpos[self._hand(hand).handles.palm_site_id].copy()
+
     def palm_frame(self, hand: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Palm centre position and rotation matrix (columns: hand x, y, z) in world."""
         site = self._hand(hand).handles.palm_site_id
@@ -404,6 +466,14 @@ class GraspSimulation:
     def object_pose(self, obj: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         body = self._object(obj).body
         return self.data.xpos[body].copy(), self.data.xquat[body].copy()
+
+    def object_position(self, obj: str | None = None) -> np.ndarray:
+        """The object's origin in world: ``object_pose()[0]``."""
+        return self.data.xpos[self._object(obj).body].copy()
+
+    def object_com(self, obj: str | None = None) -> np.ndarray:
+        """The object's centre of mass in world: ``object_com_motion()[0]``."""
+        return self.data.xipos[self._object(obj).body].copy()
 
     def object_com_height(self, obj: str | None = None) -> float:
         """Height of the object's centre of mass above the table top (m)."""
@@ -448,27 +518,21 @@ class GraspSimulation:
 
     def object_in_palm(self, hand: str | None = None, obj: str | None = None) -> np.ndarray:
         """Object origin in the palm frame (m): the hand-relative position used for slips."""
-        pos, _ = self.object_pose(obj)
+        pos = self.object_position(obj)
         palm, rot = self.palm_frame(hand)
         return rot.T @ (pos - palm)
 
     def hand_normal_force(self, hand: str | None = None, obj: str | None = None) -> float:
-        """Total normal force (N) of all contacts between a hand and an object (``mj_contactForce``)."""
-        h, o = self._hand(hand), self._object(obj)
-        d = self.data
-        ncon = d.ncon
-        if ncon == 0:
-            return 0.0
-        geoms = d.contact.geom[:ncon]
-        is_obj = o.is_geom[geoms]
-        part = h.handles.geom_to_part[geoms]
-        other_part = np.where(is_obj[:, 0], part[:, 1], part[:, 0])
-        wrench = np.empty(6)
+        """Total normal force (N) of all contacts between a hand and an object: the sum of what
+        ``mj_contactForce`` returns for each (the scene's cones are elliptic: a contact's
+        first constraint row is its normal force), in contact order."""
+        scan = self._scan(hand, obj)
+        efc_force = self.data.efc_force
         total = 0.0
-        for i in np.flatnonzero(is_obj.any(axis=1) & (other_part >= 0)):
-            mujoco.mj_contactForce(self.model, d, int(i), wrench)
-            total += wrench[0]
-        return float(total)
+        for row in scan.efc_address:
+            if row >= 0:
+                total += float(efc_force[row])
+        return total
 
     def contact_slip(self, hand: str | None = None, obj: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Normal force (N) and sliding speed (m/s) of each contact between a hand and an object.
@@ -476,44 +540,43 @@ class GraspSimulation:
         From the last physics substep's constraint rows (the scene's cones are elliptic: a
         contact's first row is its normal force, the next two its tangential velocities).
         """
-        h, o = self._hand(hand), self._object(obj)
+        scan = self._scan(hand, obj)
         d = self.data
-        ncon = d.ncon
-        if ncon == 0:
-            return np.zeros(0), np.zeros(0)
-        geoms = d.contact.geom[:ncon]
-        is_obj = o.is_geom[geoms]
-        part = h.handles.geom_to_part[geoms]
-        other_part = np.where(is_obj[:, 0], part[:, 1], part[:, 0])
-        adr = d.contact.efc_address[:ncon]
-        ids = np.flatnonzero(is_obj.any(axis=1) & (other_part >= 0) & (adr >= 0) & (d.contact.dim[:ncon] >= 3))
-        rows = adr[ids]
+        dim = d.contact.dim.tolist() if scan.ids else []
+        rows = np.array([row for i, row in zip(scan.ids, scan.efc_address) if row >= 0 and dim[i] >= 3], dtype=np.intp)
         speed = np.hypot(d.efc_vel[rows + 1], d.efc_vel[rows + 2])
         return np.maximum(d.efc_force[rows], 0.0), speed
 
     def contacts(self, hand: str | None = None, obj: str | None = None) -> tuple[np.ndarray, bool]:
-        """Which parts of a hand (fingers..., palm) touch an object, and does it touch the table.
+        """Which parts of a hand (fingers..., palm) touch an object, and does it touch the table."""
+        scan = self._scan(hand, obj)
+        return scan.touching.copy(), scan.on_table
 
-        Computed once per physics state and cached until the next step or reset.
-        """
+    def _scan(self, hand: str | None, obj: str | None) -> _ContactScan:
+        """A hand's contacts with an object, computed once per physics state and cached until
+        the next step or reset."""
         key = (hand, obj)
-        if key not in self._contacts:
-            self._contacts[key] = self._compute_contacts(self._hand(hand).handles, self._object(obj))
-        touching, on_table = self._contacts[key]
-        return touching.copy(), on_table
+        scan = self._contacts.get(key)
+        if scan is None:
+            scan = self._contacts[key] = self._compute_scan(self._hand(hand), self._object(obj))
+        return scan
 
-    def _compute_contacts(self, handles: HandHandles, obj: _Object) -> tuple[np.ndarray, bool]:
-        d = self.data
-        touching = np.zeros(len(handles.contact_parts), dtype=bool)
-        ncon = d.ncon
-        if ncon == 0:
-            return touching, False
-        geoms = d.contact.geom[:ncon]
-        is_obj = obj.is_geom[geoms]
-        part = handles.geom_to_part[geoms]
-        other = np.where(is_obj[:, 0], geoms[:, 1], geoms[:, 0])
-        other_part = np.where(is_obj[:, 0], part[:, 1], part[:, 0])
-        involved = is_obj.any(axis=1)
-        touching[other_part[involved & (other_part >= 0)]] = True
-        on_table = bool((involved & (other == self._require().table_geom)).any())
-        return touching, on_table
+    def _compute_scan(self, hand: _Hand, obj: _Object) -> _ContactScan:
+        c = self._require()
+        d = c.data
+        touching = [False] * len(hand.handles.contact_parts)
+        on_table, ids = False, []
+        if d.ncon:
+            key = (hand.name, obj.name)
+            codes = c.pair_codes.get(key)
+            if codes is None:
+                codes = c.pair_codes[key] = _pair_codes(c.model, hand, obj, c.table_geom)
+            for i, (geom1, geom2) in enumerate(d.contact.geom.tolist()):
+                code = codes[geom1][geom2]
+                if code >= 0:
+                    touching[code] = True
+                    ids.append(i)
+                elif code == OBJECT_ON_TABLE:
+                    on_table = True
+        efc_address = d.contact.efc_address.tolist() if ids else []
+        return _ContactScan(np.array(touching), on_table, ids, [efc_address[i] for i in ids])

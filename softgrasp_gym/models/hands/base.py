@@ -122,7 +122,7 @@ class HandHandles:
         """Closure encoder reading in [0, 1]: 0 open, 1 fully closed."""
         lo, hi = self.closure_range
         value = (data.ten_length[self.tendon_id] - lo) / (hi - lo)
-        return float(np.clip(value, 0.0, 1.0))
+        return float(min(max(value, 0.0), 1.0))  # np.clip's result, without its per-call cost
 
     def effort(self, data: mujoco.MjData) -> float:
         """Force (N) or pressure-equivalent the closure actuator currently applies."""
