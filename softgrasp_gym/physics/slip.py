@@ -280,7 +280,6 @@ _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
 _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
 _CROSS = _LEVI_CIVITA.reshape(3, 9).T.copy()  # (a outer b).ravel() @ _CROSS = a x b
-_TANGENT_ROWS = np.array([1, 2])
 BLOCK = 64  # control periods of excitation drawn at once
 
 
@@ -294,9 +293,8 @@ class _ModelTables:
     """Per compiled model lookup tables (rebuilt when the simulation's model changes)."""
 
     model: mujoco.MjModel
-    hand_object_pair: np.ndarray  # (ngeom, ngeom) bool: one geom of the object, one of the hand
-    hand_body: np.ndarray  # (ngeom,) body of a hand geom, -1 for any other geom
-    geom_body: np.ndarray  # (ngeom,) int
+    pair_hand_body: list[list[int]]  # [geom1][geom2]: the hand geom's body of a hand-object pair, else -1
+    geom_body: list[int]  # body of each geom
     body_root: np.ndarray  # (nbody,) int
     elliptic: bool
     toeplitz: np.ndarray  # (BLOCK, len(h) - 1 + BLOCK): one block of the FIR as a matrix
@@ -330,7 +328,7 @@ class SlipVibration:
         self._noise: np.ndarray | None = None  # last len(h) - 1 white samples, (.., nbody * 2)
         self._block: np.ndarray | None = None  # (BLOCK, nbody, 2) clipped excitation samples
         self._k = BLOCK
-        self._geom_roughness = _EMPTY
+        self._pair_roughness: list[list[float]] = []  # [geom1][geom2]: the object's roughness factor
         self._clear_diagnostics()
 
     # -- episode ------------------------------------------------------------------------
@@ -396,19 +394,21 @@ class SlipVibration:
         is_hand, is_object = sim.geom_masks()
         pair = np.outer(is_object, is_hand)
         geom_body = m.geom_bodyid.astype(np.int64)
+        hand_body = np.where(is_hand, geom_body, -1)
+        # per-contact lookups are Python lists: on a few contacts, faster than numpy indexing
         self._tables = _ModelTables(
             model=m,
-            hand_object_pair=pair | pair.T,
-            hand_body=np.where(is_hand, geom_body, -1),
-            geom_body=geom_body,
+            pair_hand_body=np.where(pair | pair.T, np.maximum(hand_body[:, None], hand_body[None, :]), -1).tolist(),
+            geom_body=geom_body.tolist(),
             body_root=m.body_rootid.astype(np.int64),
             elliptic=m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC,
             toeplitz=toeplitz,
         )
-        self._geom_roughness = np.zeros(m.ngeom)  # of each object's geoms, 0 elsewhere
+        roughness = np.zeros(m.ngeom)  # of each object's geoms, 0 elsewhere
         for obj in sim.object_names:
             surface = OBJECTS[sim.object_type(obj)].surface
-            self._geom_roughness[sim.object_geoms(obj)] = self.episode_spec.surface_roughness(surface)
+            roughness[sim.object_geoms(obj)] = self.episode_spec.surface_roughness(surface)
+        self._pair_roughness = np.maximum(roughness[:, None], roughness[None, :]).tolist()
         # a filter that has always been running: its past input is white noise too
         self._noise = self._rng.standard_normal((taps - 1, m.nbody * 2))
         self._k = BLOCK
@@ -435,44 +435,39 @@ class SlipVibration:
         t = self._tables
         d = sim.data
         xi = self._next_excitation()
-        ncon = d.ncon
-        if ncon == 0:
-            self._clear_diagnostics()
-            return
-        con = d.contact
-        geom = con.geom[:ncon]
-        adr = con.efc_address[:ncon]
-        ids = np.flatnonzero(t.hand_object_pair[geom[:, 0], geom[:, 1]] & (adr >= 0))
-        if ids.size == 0:
+        contacts = self._hand_object_contacts(d)
+        if not contacts:
             self._clear_diagnostics()
             return
         spec = self.episode_spec
-        geom, adr = geom[ids], adr[ids]
-        frame = con.frame[ids].reshape(-1, 3, 3)  # rows: normal (geom1 -> geom2), t1, t2
+        contact_ids, geom1, geom2, hand_body, rows = zip(*contacts)
+        con = d.contact
+        ids = np.array(contact_ids)
         point = con.pos[ids]
-        bodies = t.geom_body[geom]  # (n, 2): body of geom1, of geom2
-        if t.elliptic and (con.dim[ids] >= 3).all():
-            # elliptic cones: efc rows are the contact frame's components. efc_force[adr] is
+        bodies = np.array([(t.geom_body[a], t.geom_body[b]) for a, b in zip(geom1, geom2)])  # (n, 2): of geom1, geom2
+        dim = con.dim.tolist()
+        if t.elliptic and all(dim[i] >= 3 for i in contact_ids):
+            # elliptic cones: efc rows are the contact frame's components. efc_force[row] is
             # the normal force (what mj_contactForce returns); efc_vel = J qvel of the same
             # forward pass, rows 1, 2 the tangential velocity of geom2's body relative to
             # geom1's at the contact point, in (t1, t2)
-            fn = d.efc_force[adr]
-            vt = d.efc_vel[adr[:, None] + _TANGENT_ROWS]
+            fn = d.efc_force[np.array(rows)]
+            vt = d.efc_vel[np.array([(row + 1, row + 2) for row in rows])]
         else:
-            fn, vt = self._decode(sim, ids, frame, point, bodies)
+            fn, vt = self._decode(sim, ids, con.frame[ids].reshape(-1, 3, 3), point, bodies)
         fn = np.maximum(fn, 0.0)
         speed = np.hypot(vt[:, 0], vt[:, 1])
         self._slip_speed = float(speed.max())
         self._points, self._bodies, self._normal, self._speeds, self._ids = point, bodies, fn, speed, ids
-        excess = speed - spec.stick_speed
-        if excess.max() <= 0.0:  # everything sticks: no force at all
+        if self._slip_speed <= spec.stick_speed:  # everything sticks: no force at all
             self._excitation = 0.0
             self._forces = np.zeros((ids.size, 3))
             return
-        excess = np.maximum(excess, 0.0)
-        roughness = self._geom_roughness[geom].max(axis=1)  # the object's side of each pair
+        frame = con.frame[ids].reshape(-1, 3, 3)  # rows: normal (geom1 -> geom2), t1, t2
+        excess = np.maximum(speed - spec.stick_speed, 0.0)
+        roughness = np.array([self._pair_roughness[a][b] for a, b in zip(geom1, geom2)])
         amplitude = (spec.gain * roughness) * fn * excess / (excess + spec.saturation_speed)
-        x = xi[t.hand_body[geom].max(axis=1)]  # (n, 2): the hand body's normal, tangential
+        x = xi[np.array(hand_body)]  # (n, 2): the hand body's normal, tangential
         local = np.empty((ids.size, 3))  # force on geom2's body in the contact frame
         local[:, 0] = amplitude * x[:, 0]
         local[:, 1:] = (-spec.tangential_ratio * amplitude * x[:, 1] / np.maximum(speed, 1e-12))[:, None] * vt
@@ -485,6 +480,19 @@ class SlipVibration:
         np.add.at(d.xfrc_applied, flat, np.concatenate([pair_force, torque], axis=1))
         self._excitation = float(np.sqrt(np.einsum("ij,ij->i", local, local)).sum())
         self._forces = force
+
+    def _hand_object_contacts(self, d: mujoco.MjData) -> list[tuple[int, int, int, int, int]]:
+        """``(index, geom1, geom2, hand body, first constraint row)`` of every hand-object contact
+        that the solver handles, in contact order."""
+        if d.ncon == 0:
+            return []
+        pairs = self._tables.pair_hand_body
+        con = d.contact
+        return [
+            (i, geom1, geom2, pairs[geom1][geom2], row)
+            for i, ((geom1, geom2), row) in enumerate(zip(con.geom.tolist(), con.efc_address.tolist()))
+            if pairs[geom1][geom2] >= 0 and row >= 0
+        ]
 
     def _decode(self, sim, ids, frame, point, bodies) -> tuple[np.ndarray, np.ndarray]:
         """Normal force and (t1, t2) slip velocity without the elliptic efc layout: normal force
