@@ -182,13 +182,16 @@ class IMUNoiseModel:
         self._shape = (self.n_imu, 6)
         self._scale_std = _per_channel(spec.accel_scale_std, spec.gyro_scale_std)
         self._bias_std = _per_channel(spec.accel_bias_std, spec.gyro_bias_std)
-        self._walk_step_std = _per_channel(
-            spec.accel_bias_walk_std, spec.gyro_bias_walk_std
-        ) * math.sqrt(self.dt)
-        self._white_std = _per_channel(spec.accel_white_std, spec.gyro_white_std)
-        self._upper = _per_channel(spec.accel_range, spec.gyro_range)
+        # the per-sample constants at the sample's shape (same values, no broadcasting per call)
+        full = lambda row: np.tile(row, (self.n_imu, 1))  # noqa: E731
+        self._walk_step_std = full(
+            _per_channel(spec.accel_bias_walk_std, spec.gyro_bias_walk_std) * math.sqrt(self.dt)
+        )
+        self._white_std = full(_per_channel(spec.accel_white_std, spec.gyro_white_std))
+        self._upper = full(_per_channel(spec.accel_range, spec.gyro_range))
         self._lower = -self._upper
-        self._resolution = _per_channel(spec.accel_resolution, spec.gyro_resolution)
+        self._resolution = full(_per_channel(spec.accel_resolution, spec.gyro_resolution))
+        self._draws_shape = (int(spec.bias_walk) + int(spec.white), *self._shape)
         self._rng: np.random.Generator | None = None
         self._gain = np.ones(self._shape)
         self._bias = np.zeros(self._shape)
@@ -224,22 +227,24 @@ class IMUNoiseModel:
         Raises:
             ValueError: ``clean`` has the wrong shape, or :meth:`reset` was never called.
         """
-        x = np.array(clean, dtype=np.float64)
-        if x.shape != self._shape:
+        clean = np.asarray(clean, dtype=np.float64)
+        if clean.shape != self._shape:
             raise ValueError(
                 f"clean must have shape {self._shape} ([ax, ay, az, gx, gy, gz] per IMU), "
-                f"got {x.shape}"
+                f"got {clean.shape}"
             )
         rng = self._require_rng()
         spec = self.spec
-        if spec.scale:
-            x *= self._gain
+        x = clean * self._gain if spec.scale else clean.copy()
+        # the walk's and the white noise's draws in one call: the same numbers, in the same
+        # order, as one call each
+        draws = rng.standard_normal(self._draws_shape) if self._draws_shape[0] else None
         if spec.bias_walk:
-            self._bias += self._walk_step_std * rng.standard_normal(self._shape)
+            self._bias += self._walk_step_std * draws[0]
         if spec.bias or spec.bias_walk:
             x += self._bias
         if spec.white:
-            x += self._white_std * rng.standard_normal(self._shape)
+            x += self._white_std * draws[-1]
         if spec.saturation:
             np.minimum(x, self._upper, out=x)
             np.maximum(x, self._lower, out=x)
