@@ -301,24 +301,23 @@ def closure_gate(trials: list, sample_rate: float) -> np.ndarray:
     return allowed
 
 
+#: The signals a dataset trial records, as a recogniser reads them (per sample).
+TRIAL_SIGNALS = {"imu": lambda t: t.imu.reshape(len(t.time), -1), "closure": lambda t: t.closure[:, None]}
+
+
 def _gate_recogniser(name: str, config: dict[str, Any]):
     """The phase gate's recogniser, checked against the predictor's glove and the trials' signals."""
+    from softgrasp_gym.datasets.primitive_episodes import INPUT_SETS
     from softgrasp_gym.wrappers.recognised_primitive import StreamingRecogniser
 
     recogniser = StreamingRecogniser(name)
     if recogniser.imu_layout != config["layout"]:
         raise ValueError(f"phase-gate recogniser {name!r} reads the {recogniser.imu_layout!r} glove, "
                          f"the predictor the {config['layout']!r} one")  # fmt: skip
-    from softgrasp_gym.datasets.primitive_episodes import INPUT_SETS
-
     if not set(INPUT_SETS[recogniser.inputs]) <= set(TRIAL_SIGNALS):
         raise ValueError(f"phase-gate recogniser {name!r} reads {recogniser.inputs!r}; dataset trials record "
                          f"only {sorted(TRIAL_SIGNALS)}")  # fmt: skip
     return recogniser
-
-
-#: The signals a dataset trial records, as a recogniser reads them (per sample).
-TRIAL_SIGNALS = {"imu": lambda t: t.imu.reshape(len(t.time), -1), "closure": lambda t: t.closure[:, None]}
 
 
 def phase_gate_mask(recogniser, trials: list, sample_rate: float) -> np.ndarray:
