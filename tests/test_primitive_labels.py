@@ -46,8 +46,8 @@ class StandIn:
     def closure(self, hand=None):
         return self.encoder
 
-    def object_com_motion(self, obj=None):
-        return np.asarray(self.com, dtype=float), np.zeros(3)
+    def object_com(self, obj=None):
+        return np.asarray(self.com, dtype=float)
 
     def object_pose(self, obj=None):
         return np.asarray(self.com, dtype=float), np.asarray(self.quat, dtype=float)

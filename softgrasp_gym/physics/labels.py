@@ -37,6 +37,8 @@ import dataclasses
 
 import numpy as np
 
+from softgrasp_gym.sim.scalar import clip, norm
+
 PHASES = ("approach", "contact", "closing", "lifting", "holding", "dropped")
 DIRECTIONS = ("central", "lateral")
 CLASSES_2 = ("success", "failure")
@@ -118,17 +120,18 @@ class GraspLabeler:
         self._index += 1
         t = sim.time
         touching, on_table = sim.contacts()
+        touched = bool(touching.any())
         com, rotation = sim.object_com_in_palm()
-        distance = float(np.linalg.norm(com))
-        wrist_height = float(sim.wrist_pose()[0][2])
+        distance = norm(com)
+        wrist_height = sim.wrist_height()
         rising = (
             self._previous_height is not None
             and (wrist_height - self._previous_height) / sim.control_dt > s.rising_speed
         )
         closing = sim.closure_command() >= s.closing_command
-        in_hand = bool(touching.any()) and not on_table
+        in_hand = touched and not on_table
         target_height = float(sim.wrist_target()[0][2])
-        if touching.any() and closing:
+        if touched and closing:
             self._lowest_target = min(self._lowest_target, target_height)
         object_height = sim.object_com_height()
         if self.lift_time is None and target_height - self._lowest_target > s.lift_rise:
@@ -143,37 +146,13 @@ class GraspLabeler:
         self._rest_height = object_height if self._rest_height is None else self._rest_height
         self._lifted = self._lifted or object_height - self._rest_height > s.lifted_height
         if self._reference is not None and self.drop_time is None:
-            ref_com, ref_rot = self._reference
-            displacement = com - ref_com
-            self._final_displacement = float(np.linalg.norm(displacement))
-            angle = _rotation_angle(ref_rot.T @ rotation)
-            held_back = target_height - wrist_height > s.held_back_lag
-            self._held_back = held_back and bool(touching.any())
-            if self.onset_time is None and (
-                np.linalg.norm(displacement) > s.slip_distance or angle > s.slip_rotation
-            ):
-                self._set_onset(t, displacement)
-            elif self.onset_time is None and held_back and touching.any():
-                # the object holds the hand back (e.g. a taut tether): the failure has begun,
-                # the object pulling the hand down relative to the arm
-                palm_rotation = sim.palm_frame()[1]
-                self._set_onset(t, palm_rotation.T @ np.array([0.0, 0.0, -1.0]))
-            grown = (
-                self._previous_distance is not None
-                and distance - self._previous_distance >= s.drop_step
-                and distance - float(np.linalg.norm(ref_com)) >= 2.0 * s.drop_step
-            )
-            lost = not touching.any() and not self._near(com, ref_com)
-            if grown or lost or (on_table and self._lifted):
-                self.drop_time = t
-                if self.onset_time is None:
-                    self._set_onset(t, displacement)
+            self._track_reference(sim, t, com, rotation, distance, touched, on_table, wrist_height, target_height)
         self._previous_distance, self._previous_height = distance, wrist_height
         if self.drop_time is not None:
             self.phase = "dropped"
         elif in_hand:
             self.phase = "lifting" if rising else "holding"
-        elif touching.any():
+        elif touched:
             self.phase = "closing" if closing else "contact"
         else:
             self.phase = "approach"
@@ -185,8 +164,36 @@ class GraspLabeler:
             "slip_direction": self.direction,
         }
 
+    def _track_reference(self, sim, t: float, com: np.ndarray, rotation: np.ndarray, distance: float,
+                         touched: bool, on_table: bool, wrist_height: float, target_height: float) -> None:
+        """After the lift start, until the drop: the slip onset and the drop."""
+        s = self.spec
+        ref_com, ref_rot = self._reference
+        displacement = com - ref_com
+        self._final_displacement = norm(displacement)
+        angle = _rotation_angle(ref_rot.T @ rotation)
+        held_back = target_height - wrist_height > s.held_back_lag
+        self._held_back = held_back and touched
+        if self.onset_time is None and (self._final_displacement > s.slip_distance or angle > s.slip_rotation):
+            self._set_onset(t, displacement)
+        elif self.onset_time is None and held_back and touched:
+            # the object holds the hand back (e.g. a taut tether): the failure has begun,
+            # the object pulling the hand down relative to the arm
+            palm_rotation = sim.palm_frame()[1]
+            self._set_onset(t, palm_rotation.T @ np.array([0.0, 0.0, -1.0]))
+        grown = (
+            self._previous_distance is not None
+            and distance - self._previous_distance >= s.drop_step
+            and distance - norm(ref_com) >= 2.0 * s.drop_step
+        )
+        lost = not touched and not self._near(com, ref_com)
+        if grown or lost or (on_table and self._lifted):
+            self.drop_time = t
+            if self.onset_time is None:
+                self._set_onset(t, displacement)
+
     def _near(self, com: np.ndarray, reference: np.ndarray) -> bool:
-        return float(np.linalg.norm(com - reference)) < self.spec.drop_step
+        return norm(com - reference) < self.spec.drop_step
 
     def _set_onset(self, t: float, displacement: np.ndarray) -> None:
         self.onset_time, self.onset_index = t, self._index
@@ -217,8 +224,8 @@ class GraspLabeler:
 
 
 def _rotation_angle(rotation: np.ndarray) -> float:
-    cos = (np.trace(rotation) - 1.0) / 2.0
-    return float(np.arccos(np.clip(cos, -1.0, 1.0)))
+    cos = (rotation.trace() - 1.0) / 2.0
+    return float(np.arccos(clip(cos, -1.0, 1.0)))
 
 
 def per_sample_labels(n_samples: int, labels: TrialLabels) -> np.ndarray:

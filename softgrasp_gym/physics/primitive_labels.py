@@ -45,6 +45,8 @@ import math
 
 import numpy as np
 
+from softgrasp_gym.sim.scalar import norm
+
 PRIMITIVES = ("rest", "approach", "close", "slide", "flip", "edge")
 
 
@@ -71,7 +73,7 @@ class PrimitiveLabelSpec:
 
 def object_tilt(quat: np.ndarray) -> float:
     """Angle (rad) between an object's body ``z`` axis and the world vertical (quat wxyz)."""
-    _, x, y, _ = (float(v) for v in quat)
+    x, y = float(quat[1]), float(quat[2])
     up = 1.0 - 2.0 * (x * x + y * y)  # world z component of the body z axis
     return math.acos(max(-1.0, min(1.0, up)))
 
@@ -109,18 +111,18 @@ class PrimitiveLabeler:
             self._touched = t
         if on_table:
             self._on_table = t
-        com, _ = sim.object_com_motion()
+        com = sim.object_com()
         self._track.append((t, com[:2].copy()))
         while self._track[0][0] < t - s.slide_window - 1e-9:
             self._track.popleft()
-        sliding = float(np.linalg.norm(com[:2] - self._track[0][1])) > s.slide_speed * s.slide_window
-        touched, held_on_table = (t - last <= s.hold + 1e-9 for last in (self._touched, self._on_table))
+        sliding = norm(com[:2] - self._track[0][1]) > s.slide_speed * s.slide_window
+        touched, held_on_table = t - self._touched <= s.hold + 1e-9, t - self._on_table <= s.hold + 1e-9
         pos, quat = sim.wrist_target(self.hand)
         closure = sim.closure(self.hand)
         moving = fingers_closing = False
         if self._target is not None:
-            turn = 2.0 * math.acos(min(1.0, abs(float(np.dot(quat, self._target[1])))))
-            shift = float(np.linalg.norm(pos - self._target[0]))
+            turn = 2.0 * math.acos(min(1.0, abs(float(quat.dot(self._target[1])))))
+            shift = norm(pos - self._target[0])
             moving = shift > s.rest_speed * elapsed or turn > s.rest_rotation * elapsed
             fingers_closing = closure - self._closure > s.close_speed * elapsed
         self._target, self._closure = (pos.copy(), quat.copy()), closure

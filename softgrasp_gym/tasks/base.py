@@ -33,7 +33,11 @@ from softgrasp_gym.physics.primitive_labels import PrimitiveLabeler
 from softgrasp_gym.physics.scenarios import draw_scenario
 from softgrasp_gym.physics.slip import SlipVibration
 from softgrasp_gym.sim import GraspSimulation, ObjectPlacement
+from softgrasp_gym.sim.scalar import clip
 from softgrasp_gym.tasks.options import TaskOptions
+
+WRIST_POS_LOW = WORKSPACE_LOW - 0.1  # m: the bounds of the wrist_pos observation
+WRIST_POS_HIGH = WORKSPACE_HIGH + 0.1
 
 
 def draw_episode(options: TaskOptions, rng: np.random.Generator) -> tuple[str, float, float, Any]:
@@ -101,9 +105,7 @@ class Task:
             "closure": spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32),
             "effort": spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32),
             "wrist_pos": spaces.Box(
-                (WORKSPACE_LOW - 0.1).astype(np.float32),
-                (WORKSPACE_HIGH + 0.1).astype(np.float32),
-                dtype=np.float32,
+                WRIST_POS_LOW.astype(np.float32), WRIST_POS_HIGH.astype(np.float32), dtype=np.float32
             ),
             "wrist_quat": spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32),
         }
@@ -165,20 +167,28 @@ class Task:
     # -- readings -----------------------------------------------------------------------
     def observation(self) -> dict[str, np.ndarray]:
         sim = self.sim
+        obs = self.hand_observation(sim.effort() / sim.max_force())
         wrist_pos, wrist_quat = sim.wrist_pose()
-        effort = sim.effort() / sim.max_force()
-        obs = {
+        obs["wrist_pos"] = wrist_pos.clip(WRIST_POS_LOW, WRIST_POS_HIGH).astype(np.float32)
+        obs["wrist_quat"] = wrist_quat.astype(np.float32)
+        self.add_object_observation(obs)
+        return obs
+
+    def hand_observation(self, effort: float) -> dict[str, np.ndarray]:
+        """``imu``, ``closure`` and ``effort`` (the motor's force as a fraction, clipped to [0, 1])."""
+        sim = self.sim
+        return {
             "imu": sim.glove.observation(),
             "closure": np.array([sim.closure()], dtype=np.float32),
-            "effort": np.array([np.clip(effort, 0.0, 1.0)], dtype=np.float32),
-            "wrist_pos": np.clip(wrist_pos, WORKSPACE_LOW - 0.1, WORKSPACE_HIGH + 0.1).astype(np.float32),
-            "wrist_quat": wrist_quat.astype(np.float32),
+            "effort": np.array([clip(effort, 0.0, 1.0)], dtype=np.float32),
         }
+
+    def add_object_observation(self, obs: dict[str, np.ndarray]) -> None:
+        """With ``privileged=True``: add ``object_pos`` and ``object_quat`` to ``obs``."""
         if self.options.privileged:
-            obj_pos, obj_quat = sim.object_pose()
+            obj_pos, obj_quat = self.sim.object_pose()
             obs["object_pos"] = obj_pos.astype(np.float32)
             obs["object_quat"] = obj_quat.astype(np.float32)
-        return obs
 
     def info(self, extra: dict[str, Any]) -> dict[str, Any]:
         return {

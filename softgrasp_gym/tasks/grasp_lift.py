@@ -8,6 +8,7 @@ import numpy as np
 
 from softgrasp_gym.controllers.scripted import APPROACH_DIRECTIONS, APPROACH_HEIGHT
 from softgrasp_gym.models.objects import OBJECTS
+from softgrasp_gym.sim.scalar import norm
 from softgrasp_gym.tasks import rewards
 from softgrasp_gym.tasks.base import Task
 
@@ -103,29 +104,30 @@ class GraspLift(Task):
         self._lift_reference: np.ndarray | None = None
         self._max_slip = 0.0
         self._success = False
+        # palm-to-object distance: to the centre of the object's bounding height
+        self._centre_offset = np.array([0.0, 0.0, 0.5 * OBJECTS[self.sim.object_name].height])
 
     def evaluate(self, action: np.ndarray) -> tuple[dict[str, float], bool, dict[str, Any]]:
-        obj_pos, _ = self.sim.object_pose()
-        palm_pos, _ = self.sim.palm_frame()
+        obj_pos = self.sim.object_position()
+        palm_pos = self.sim.palm_position()
         touching, on_table = self.sim.contacts()
+        touched = bool(touching.any())
         gain = float(obj_pos[2] - self._rest_height)
-        grasped = bool(touching.any()) and not on_table
+        grasped = touched and not on_table
         at_target = grasped and gain >= LIFT_TARGET
         self._held_steps = self._held_steps + 1 if at_target else 0
         if grasped and gain > 0.02:
             in_palm = self.sim.object_in_palm()
             if self._lift_reference is None:
                 self._lift_reference = in_palm
-            self._max_slip = max(self._max_slip, float(np.linalg.norm(in_palm - self._lift_reference)))
-        dropped = self._lifted and (on_table or not touching.any())
+            self._max_slip = max(self._max_slip, norm(in_palm - self._lift_reference))
+        dropped = self._lifted and (on_table or not touched)
         self._lifted = self._lifted or at_target
         done = self._held_steps * self.control_dt >= HOLD_DURATION - 1e-9
         self._success = self._success or done
         left_table = obj_pos[2] < -0.05
-        # palm-to-object distance: centre of the object's bounding height
-        centre = obj_pos + np.array([0.0, 0.0, 0.5 * OBJECTS[self.sim.object_name].height])
         terms = {
-            "reach": rewards.reach(float(np.linalg.norm(palm_pos - centre))),
+            "reach": rewards.reach(norm(palm_pos - (obj_pos + self._centre_offset))),
             "contact": rewards.contact(int(touching.sum()), touching.size),
             "lift": rewards.lift(gain, LIFT_TARGET),
             "hold": rewards.hold(at_target),

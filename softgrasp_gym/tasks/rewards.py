@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from softgrasp_gym.sim.scalar import clip
+
 
 def reach(palm_to_object: float, scale: float = 0.05) -> float:
     """In (0, 0.1]: 0.1 with the palm on the object, decaying with distance (m)."""
@@ -21,7 +23,7 @@ def contact(n_parts_touching: int, n_parts: int) -> float:
 
 def lift(height_gain: float, target: float) -> float:
     """In [0, 1]: object height above its resting height, relative to the target."""
-    return float(np.clip(height_gain / target, 0.0, 1.0))
+    return float(clip(height_gain / target, 0.0, 1.0))
 
 
 def hold(held: bool) -> float:

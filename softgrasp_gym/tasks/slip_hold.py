@@ -11,6 +11,7 @@ from softgrasp_gym.controllers.scripted import ScriptedGrasp, ScriptedGraspConfi
 from softgrasp_gym.controllers.wrist import MAX_WRIST_ROTATION_SPEED, MAX_WRIST_SPEED, move_wrist
 from softgrasp_gym.physics.scenarios import LiftOffClock, ScenarioSpec
 from softgrasp_gym.sim import PhysicsError
+from softgrasp_gym.sim.scalar import clip, norm
 from softgrasp_gym.tasks import rewards
 from softgrasp_gym.tasks.base import Task
 from softgrasp_gym.tasks.grasp_lift import GraspLift
@@ -87,7 +88,7 @@ class HangingLoad:
     def apply(self, sim) -> None:
         if self.start is None:
             return
-        progress = np.clip((sim.time - self.start - self.delay) / self.ramp, 0.0, 1.0)
+        progress = clip((sim.time - self.start - self.delay) / self.ramp, 0.0, 1.0)
         sim.apply_object_force(np.array([0.0, 0.0, -9.81 * self.mass * progress]))
 
 
@@ -188,10 +189,8 @@ class SlipHold(Task):
         return spaces.Dict(entries)
 
     def observation(self) -> dict[str, np.ndarray]:
-        obs = super().observation()
-        del obs["wrist_pos"], obs["wrist_quat"]
-        full = self.sim.max_force() * (GRIP_NOMINAL + GRIP_SPAN)
-        obs["effort"] = np.array([np.clip(self.sim.effort() / full, 0.0, 1.0)], dtype=np.float32)
+        obs = self.hand_observation(self.sim.effort() / (self.sim.max_force() * (GRIP_NOMINAL + GRIP_SPAN)))
+        self.add_object_observation(obs)
         grip = self._grip.fraction / (GRIP_NOMINAL + GRIP_SPAN)
         obs["grip"] = np.array([grip], dtype=np.float32)
         obs["tilt"] = self._tilt.astype(np.float32)
@@ -276,7 +275,7 @@ class SlipHold(Task):
     def evaluate(self, action: np.ndarray) -> tuple[dict[str, float], bool, dict[str, Any]]:
         self._steps += 1
         touching, on_table = self.sim.contacts()
-        slip = float(np.linalg.norm(self.sim.object_in_palm() - self._reference))
+        slip = norm(self.sim.object_in_palm() - self._reference)
         self._max_slip = max(self._max_slip, slip)
         dropped = not touching.any() or on_table or slip > LOST_DISTANCE
         force = self.sim.hand_normal_force()

@@ -25,6 +25,7 @@ import numpy as np
 from gymnasium import spaces
 
 from softgrasp_gym.physics.scenarios import ScenarioSpec
+from softgrasp_gym.sim.scalar import clip
 from softgrasp_gym.tasks.slip_hold import CRUSH_FORCE, GripLimit, SlipHold
 
 #: Force-limit slew of the tendon motor, nominal limits per second: from no force to the
@@ -64,7 +65,7 @@ class SlewedGrip(GripLimit):
 
     def apply(self, sim) -> None:
         step = self.slew * sim.control_dt
-        self.fraction += float(np.clip(self.target - self.fraction, -step, step))
+        self.fraction += float(clip(self.target - self.fraction, -step, step))
         super().apply(sim)
 
 

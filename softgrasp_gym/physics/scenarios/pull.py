@@ -18,6 +18,7 @@ import dataclasses
 import numpy as np
 
 from softgrasp_gym.physics.scenarios.base import LiftOffClock, Scenario, ScenarioSpec
+from softgrasp_gym.sim.scalar import norm
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,7 +92,7 @@ class ObjectPull:
         force = self.stiffness * (self.anchor - com) - damping * velocity
         force[2] = 0.0  # the arm pulls perpendicular to gravity
         limit = self.force * min(1.0, elapsed / self.ramp)
-        magnitude = float(np.linalg.norm(force))
+        magnitude = norm(force)
         if magnitude > limit:
             force *= limit / magnitude
         self.applied = min(magnitude, limit)

@@ -11,6 +11,7 @@ import dataclasses
 import numpy as np
 
 from softgrasp_gym.physics.scenarios.base import LiftOffClock, Scenario, ScenarioSpec
+from softgrasp_gym.sim.scalar import clip
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,5 +51,5 @@ class ClosureDecay:
         elapsed = self.clock.since_lift_off(sim)
         if elapsed is None:
             return
-        progress = np.clip((elapsed - self.delay) / self.ramp, 0.0, 1.0)
+        progress = clip((elapsed - self.delay) / self.ramp, 0.0, 1.0)
         sim.set_effort_limit(1.0 - progress * (1.0 - self.fraction))
