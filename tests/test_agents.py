@@ -133,7 +133,7 @@ def test_train_save_load_evaluate_and_leaderboard_end_to_end(tmp_path, slip_net,
     assert cli.main(argv) == 0
     record = json.loads((run / "run.json").read_text())
     assert record["status"] == "done" and record["seed"] == 1 and record["timesteps"] == 512
-    assert record["observation"] == {"imu_window": 5, "predictor": str(slip_net)}
+    assert record["observation"] == {"imu_window": 5, "predictor": str(slip_net), "phase_gate": None}
     assert record["command"] and record["arguments"]["algo"] == "ppo"
     assert (run / "best" / "best_model.zip").is_file() and list((run / "checkpoints").glob("*.zip"))
     # the same run directory is refused, nothing overwritten

@@ -48,7 +48,7 @@ def test_a_team_trains_exports_and_plays_its_leaderboard_episode(tmp_path):
     assert set(team["agents"]) == {HOLDER, HELPER}
     for agent in (HOLDER, HELPER):
         run = json.loads((tmp_path / "team" / agent / "run.json").read_text())
-        assert run["observation"] == {"imu_window": 5, "predictor": "softhand-averta17-gru1"}
+        assert run["observation"] == {"imu_window": 5, "predictor": "softhand-averta17-gru1", "phase_gate": None}
     with pytest.raises(ValueError, match="already holds a trained team"):
         train_team(tmp_path / "team", seed=0, rounds=2, timesteps=64, hyperparams_path=hyperparams)
     options = {"scenario": "weak_closure", "objects": ["handle_cylinder_smooth"]}
