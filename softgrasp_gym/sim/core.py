@@ -209,7 +209,6 @@ class GraspSimulation:
         self.noise = noise
         self.imu_window = imu_window
         self.control_dt = scene.timestep * scene.n_substeps
-        self._timestep = scene.timestep
         self._cache: dict[tuple[str, ...], _Compiled] = {}
         self._current: _Compiled | None = None
         self.gloves: dict[str, IMUGlove] = {}
@@ -384,7 +383,7 @@ class GraspSimulation:
     @property
     def time(self) -> float:
         """Exact time of the latest IMU sample (s)."""
-        return self.n_samples * self.control_dt - (self._timestep if self.n_samples else 0.0)
+        return self.n_samples * self.control_dt - (self.scene.timestep if self.n_samples else 0.0)
 
     def geom_masks(self) -> tuple[np.ndarray, np.ndarray]:
         """Boolean masks over geoms: belongs to any hand, belongs to any object."""
