@@ -27,6 +27,12 @@ class _Common:
     gamma: float = 0.99
     net_arch: tuple[int, ...] = (64, 64)
     activation: str = "tanh"
+    #: train on the task's reward terms reweighted (:class:`~softgrasp_gym.wrappers.RewardWeights`)
+    reward_weights: typing.Optional[dict] = None
+    #: generalised state-dependent exploration (SB3's gSDE): noise that stays correlated over
+    #: ``sde_sample_freq`` steps (-1: a rollout) instead of white noise at 70 Hz
+    use_sde: bool = False
+    sde_sample_freq: int = -1
 
     def __post_init__(self) -> None:
         for name in ("n_envs", "n_timesteps", "batch_size"):
@@ -38,9 +44,16 @@ class _Common:
             raise ValueError(f"hyper-parameter activation must be one of {ACTIVATIONS}, got {self.activation!r}")
         if not self.net_arch or any(width < 1 for width in self.net_arch):
             raise ValueError(f"hyper-parameter net_arch must be a non-empty list of widths >= 1, got {self.net_arch}")
+        if self.reward_weights is not None:
+            from softgrasp_gym.wrappers.reward_weights import check_reward_weights
+
+            object.__setattr__(self, "reward_weights", check_reward_weights(self.reward_weights))
+        if self.sde_sample_freq < -1 or self.sde_sample_freq == 0:
+            raise ValueError(f"hyper-parameter sde_sample_freq must be -1 or >= 1, got {self.sde_sample_freq}")
 
     #: fields that configure the run rather than the SB3 algorithm's constructor
-    _RUN_FIELDS = ("policy", "n_envs", "n_timesteps", "imu_window", "net_arch", "activation", "log_std_init")
+    _RUN_FIELDS = ("policy", "n_envs", "n_timesteps", "imu_window", "net_arch", "activation", "log_std_init",
+                   "reward_weights")
 
     def algorithm_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of the SB3 algorithm (``policy_kwargs`` built from names)."""
@@ -101,6 +114,9 @@ def _typed(key: str, value: Any, hint: Any) -> Any:
             return float(value)
     elif hint is int:
         if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif hint is bool:
+        if isinstance(value, bool):
             return value
     elif isinstance(value, hint):
         return value

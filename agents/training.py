@@ -106,19 +106,25 @@ class ObservationSetup:
             env = self._predictor(env)
         return env
 
-    def make_vec(self, env_id: str, n_envs: int, seed: int, env_options: dict[str, Any]):
+    def make_vec(self, env_id: str, n_envs: int, seed: int, env_options: dict[str, Any],
+                 reward_weights: dict[str, float] | None = None):
         """A seeded ``DummyVecEnv`` with these wrappers (the predictor batched over it, or per env
         where the batched wrapper cannot serve: on envs that prime their predictors, inside the
-        ``IMUWindow``, and with a phase gate)."""
+        ``IMUWindow``, and with a phase gate); ``reward_weights`` reweight the task's reward
+        terms under them (:class:`~softgrasp_gym.wrappers.RewardWeights`, training only)."""
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv
 
+        from softgrasp_gym.wrappers import RewardWeights
         from softgrasp_gym.wrappers.predictor import primes_predictors
 
-        venv = make_vec_env(
-            env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=DummyVecEnv,
-            wrapper_class=lambda env: self.wrap(env, predictor=primes_predictors(env) or self.phase_gate is not None),
-        )
+        def wrap(env: gym.Env) -> gym.Env:
+            if reward_weights is not None:
+                env = RewardWeights(env, reward_weights)
+            return self.wrap(env, predictor=primes_predictors(env) or self.phase_gate is not None)
+
+        venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=DummyVecEnv,
+                            wrapper_class=wrap)
         if self.predictor is not None and self.phase_gate is None and not primes_predictors(venv.envs[0]):
             from softgrasp_gym.wrappers import VecFailurePredictor
 
@@ -192,8 +198,8 @@ def train(
 
     torch.set_num_threads(1)
     set_random_seed(seed)
-    venv = setup.make_vec(env_id, hp.n_envs, seed, env_options)
-    eval_env = setup.make_vec(env_id, 1, seed + EVAL_SEED_OFFSET, env_options)
+    venv = setup.make_vec(env_id, hp.n_envs, seed, env_options, hp.reward_weights)
+    eval_env = setup.make_vec(env_id, 1, seed + EVAL_SEED_OFFSET, env_options, hp.reward_weights)
     per_env = max(budget // hp.n_envs, 1)
     callbacks = [
         CheckpointCallback(save_freq=max(per_env // N_CHECKPOINTS, 1), save_path=str(out / "checkpoints"), name_prefix="model"),

@@ -21,6 +21,11 @@ Domain randomisation:
   damping_scale)``: per-episode factors on the object's mass/inertia and friction and the
   hand's joint stiffness and damping, reported in ``info["randomization"]``.
 
+Training reward:
+
+* :class:`RewardWeights` ``(env, weights)``: the reward as the task's terms
+  (``info["reward_terms"]``) reweighted, e.g. ``{"effort": 0.1}``; the task is unchanged.
+
 Failure predictor (needs the ``train`` extra; imported on first use, see ``wrappers/predictor.py``):
 
 * :class:`FailurePredictorObservation` ``(env, predictor=DEFAULT_PREDICTOR)``: adds the online
@@ -54,6 +59,7 @@ Example::
 
 from softgrasp_gym.wrappers.randomization import DomainRandomization
 from softgrasp_gym.wrappers.recognised_primitive import DEFAULT_RECOGNISER, PhaseGate, RecognisedPrimitive
+from softgrasp_gym.wrappers.reward_weights import RewardWeights
 from softgrasp_gym.wrappers.sensors import IMUWindow, SensorDropout, SensorLatency, SensorNoise
 
 _PREDICTOR_NAMES = (
@@ -64,7 +70,7 @@ _PREDICTOR_NAMES = (
     "VectorFailurePredictor",
 )
 
-__all__ = ["DEFAULT_RECOGNISER", "DomainRandomization", "IMUWindow", "PhaseGate", "RecognisedPrimitive", "SensorDropout", "SensorLatency", "SensorNoise", *_PREDICTOR_NAMES]
+__all__ = ["DEFAULT_RECOGNISER", "DomainRandomization", "IMUWindow", "PhaseGate", "RecognisedPrimitive", "RewardWeights", "SensorDropout", "SensorLatency", "SensorNoise", *_PREDICTOR_NAMES]
 
 
 def __getattr__(name: str):
