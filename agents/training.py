@@ -107,20 +107,18 @@ class ObservationSetup:
         return env
 
     def make_vec(self, env_id: str, n_envs: int, seed: int, env_options: dict[str, Any],
-                 reward_weights: dict[str, float] | None = None):
+                 reward: TrainingReward | None = None):
         """A seeded ``DummyVecEnv`` with these wrappers (the predictor batched over it, or per env
         where the batched wrapper cannot serve: on envs that prime their predictors, inside the
-        ``IMUWindow``, and with a phase gate); ``reward_weights`` reweight the task's reward
-        terms under them (:class:`~softgrasp_gym.wrappers.RewardWeights`, training only)."""
+        ``IMUWindow``, and with a phase gate), on the training ``reward`` when given."""
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv
 
-        from softgrasp_gym.wrappers import RewardWeights
         from softgrasp_gym.wrappers.predictor import primes_predictors
 
         def wrap(env: gym.Env) -> gym.Env:
-            if reward_weights is not None:
-                env = RewardWeights(env, reward_weights)
+            if reward is not None:
+                env = reward.wrap(env)
             return self.wrap(env, predictor=primes_predictors(env) or self.phase_gate is not None)
 
         venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=DummyVecEnv,
@@ -130,6 +128,41 @@ class ObservationSetup:
 
             venv = VecFailurePredictor(venv, self.predictor)
         return venv
+
+
+#: scale of the predicted failure risk in ``--predictor-reward`` shaping: a risk of 1 held
+#: to the end costs a fifth of SlipHold's drop penalty (100)
+PREDICTOR_REWARD_WEIGHT = 20.0
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainingReward:
+    """What a run trains on instead of the task's reward (never rebuilt for evaluation).
+
+    Attributes:
+        weights: the task's reward terms reweighted (:class:`~softgrasp_gym.wrappers.RewardWeights`).
+        predictor: add :class:`~softgrasp_gym.wrappers.FailurePredictorReward`'s potential-based
+            shaping from this predictor's risk (a pretrained name or checkpoint directory).
+        predictor_weight, gamma: its ``weight`` and discount (the learner's).
+    """
+
+    weights: dict[str, float] | None = None
+    predictor: str | None = None
+    predictor_weight: float = PREDICTOR_REWARD_WEIGHT
+    gamma: float = 0.99
+
+    def wrap(self, env: gym.Env) -> gym.Env:
+        """``env`` on this reward: under the observation wrappers, where a primed predictor
+        sees the env's whole reset window."""
+        from softgrasp_gym.wrappers import RewardWeights
+
+        if self.weights is not None:
+            env = RewardWeights(env, self.weights)
+        if self.predictor is not None:
+            from softgrasp_gym.wrappers import FailurePredictorReward
+
+            env = FailurePredictorReward(env, self.predictor, weight=self.predictor_weight, gamma=self.gamma)
+        return env
 
 
 def versions() -> dict[str, str]:
@@ -150,6 +183,8 @@ def train(
     *,
     timesteps: int | None = None,
     predictor: str | None = None,
+    predictor_reward: str | None = None,
+    predictor_reward_weight: float = PREDICTOR_REWARD_WEIGHT,
     env_options: dict[str, Any] | None = None,
     hyperparams_path: str | pathlib.Path | None = None,
     eval_episodes: int = EVAL_EPISODES,
@@ -167,6 +202,8 @@ def train(
         out: run directory; refused if it already holds a ``model.zip``.
         timesteps: training budget (default: the hyper-parameters' ``n_timesteps``).
         predictor: add the failure predictor's features to the observation.
+        predictor_reward: train on the task's reward plus this predictor's shaping
+            (:class:`TrainingReward`), ``predictor_reward_weight`` its scale.
         env_options: ``gym.make`` keyword arguments.
         hyperparams_path: a YAML file instead of ``agents/hyperparams/<algo>.yml``.
         eval_episodes: episodes per evaluation of the ``EvalCallback``.
@@ -198,8 +235,9 @@ def train(
 
     torch.set_num_threads(1)
     set_random_seed(seed)
-    venv = setup.make_vec(env_id, hp.n_envs, seed, env_options, hp.reward_weights)
-    eval_env = setup.make_vec(env_id, 1, seed + EVAL_SEED_OFFSET, env_options, hp.reward_weights)
+    reward = TrainingReward(hp.reward_weights, predictor_reward, predictor_reward_weight, hp.gamma)
+    venv = setup.make_vec(env_id, hp.n_envs, seed, env_options, reward)
+    eval_env = setup.make_vec(env_id, 1, seed + EVAL_SEED_OFFSET, env_options, reward)
     per_env = max(budget // hp.n_envs, 1)
     callbacks = [
         CheckpointCallback(save_freq=max(per_env // N_CHECKPOINTS, 1), save_path=str(out / "checkpoints"), name_prefix="model"),
@@ -223,6 +261,7 @@ def train(
         "timesteps": budget,
         "hyperparams": dataclasses.asdict(hp),
         "observation": dataclasses.asdict(setup),
+        "training_reward": dataclasses.asdict(reward),
         "arguments": arguments or {},
         "command": sys.argv if command is None else list(command),
         "versions": versions(),

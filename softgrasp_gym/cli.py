@@ -9,7 +9,7 @@ import sys
 
 from softgrasp_gym import render as render_cli
 from softgrasp_gym.agents.evaluation import BASELINES
-from softgrasp_gym.arguments import json_object, positive_int, seed
+from softgrasp_gym.arguments import json_object, non_negative_float, positive_int, seed
 from softgrasp_gym.datasets import cli as dataset_cli
 from softgrasp_gym.grasp_pose import cli as grasp_pose_cli
 from softgrasp_gym.io import OutputError, check_writable
@@ -50,6 +50,10 @@ def _add_agent_parsers(sub) -> None:
     train.add_argument("--out", type=pathlib.Path, required=True, help="run directory (model.zip, run.json, ...)")
     train.add_argument("--predictor-observation", nargs="?", const="default", default=None, metavar="PREDICTOR",
                        help="add the failure predictor's features (a pretrained name or checkpoint directory)")
+    train.add_argument("--predictor-reward", nargs="?", const="default", default=None, metavar="PREDICTOR",
+                       help="train on the reward plus the predictor's potential-based risk shaping (FailurePredictorReward)")
+    train.add_argument("--predictor-reward-weight", type=non_negative_float, default=None,
+                       help="scale of that shaping (default 20: a risk of 1 costs a fifth of SlipHold's drop penalty)")
     train.add_argument("--env-options", type=json_object, default={}, help="gym.make options as JSON")
     train.add_argument("--hyperparams", type=pathlib.Path, default=None, help="YAML file instead of the shipped one")
     train.add_argument("--eval-episodes", type=positive_int, default=5, help="episodes per evaluation callback")
@@ -125,7 +129,12 @@ def _run_agents(args) -> int:
 
         check_writable(args.out, directory=True)
         _check_backend(args)
-        options = dict(timesteps=args.timesteps, predictor=_predictor_name(args.predictor_observation),
+        if args.predictor_reward_weight is not None and args.predictor_reward is None:
+            raise ValueError("--predictor-reward-weight scales --predictor-reward's shaping: give --predictor-reward")
+        reward = {} if args.predictor_reward is None else {"predictor_reward": _predictor_name(args.predictor_reward)}
+        if args.predictor_reward_weight is not None:
+            reward["predictor_reward_weight"] = args.predictor_reward_weight
+        options = dict(timesteps=args.timesteps, predictor=_predictor_name(args.predictor_observation), **reward,
                        env_options=args.env_options, hyperparams_path=args.hyperparams, eval_episodes=args.eval_episodes,
                        arguments={k: str(v) if isinstance(v, pathlib.Path) else v for k, v in vars(args).items()})
         if args.seeds is not None:
