@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every SlipHold-v2 leaderboard entry (leaderboards/specs/SlipHold-v2.yml, 200 episodes), in stages:
 #
-#   scripts/sliphold_v2_leaderboard.sh [baselines|winnable|trigger|lead|ppo|predictor|curves]...   (WORKERS=2 in the environment)
+#   scripts/sliphold_v2_leaderboard.sh [baselines|winnable|trigger|lead|ppo|predictor|curves|tuned|...]...   (WORKERS=2 in the environment)
 #
 #   baselines  the fixed grips, the fragile-flag rule and the three privileged reactions, with
 #              their episode records
@@ -12,6 +12,10 @@
 #              safe policy and entered (group ppo)
 #   predictor  the same, observing the v1 GRU (FailurePredictorObservation; group ppo+predictor)
 #   curves     the learning curves of both over their seeds (scripts/learning_curves.py)
+#   tuned      PPO on the sweep's winning config (reward without the effort term, gSDE) at
+#              100 000 steps, 5 seeds (group ppo-tuned); tuned-predictor the same observing the
+#              v1 GRU, tuned-shaped the same trained on its FailurePredictorReward shaping;
+#              tuned-curves their learning curves (20 episodes per evaluation)
 #
 # Run it from a clean checkout (scripts/provenance.sh refuses a dirty tree); runs go to
 # out/v2-runs/ (not committed). Copy leaderboards/results/SlipHold-v2/ (its COMMAND file logs
@@ -26,13 +30,16 @@ WORKERS=${WORKERS:-2}
 PREDICTOR=softhand-averta17-v1-gru1
 RUNS=out/v2-runs
 SEEDS=(0 1 2 3 4)
+EVAL_EPISODES=5
+# the sweep's winner (scripts/sliphold_v2_sweep.sh, docs/leaderboard/sweep/RESULTS.md) at twice its budget
+TUNED=(--hyperparams agents/hyperparams/sweeps/sliphold_v2_effort0-gsde.yml --timesteps 100000)
 sg() { timed python -m softgrasp_gym.cli "$@"; }
 board() { sg leaderboard run --task SlipHold-v2 --workers "$WORKERS" --no-progress "$@"; }
 
 train_and_enter() {  # name, group, extra train args...
   local name=$1 group=$2; shift 2
   sg train --algo ppo --env softgrasp/SlipHold-v2 --seeds "${SEEDS[@]}" --out "$RUNS/$name" --workers "$WORKERS" \
-    --eval-episodes 5 --no-progress --resume "$@"
+    --eval-episodes "$EVAL_EPISODES" --no-progress --resume "$@"
   for seed in "${SEEDS[@]}"; do
     local safe="$RUNS/safe/$name-seed$seed"  # our own zip, trusted once; entered in the safe format
     [ -f "$safe/policy.json" ] || sg export-policy --model "$RUNS/$name/seed-$seed/model.zip" --out "$safe" --trust-pickle
@@ -56,8 +63,18 @@ stage() {
     predictor) train_and_enter ppo-predictor ppo+predictor --predictor-observation "$PREDICTOR" ;;
     curves) timed python scripts/learning_curves.py --runs "$RUNS/ppo" "$RUNS/ppo-predictor" \
               --labels PPO "PPO + predictor" --out docs/leaderboard/SlipHold-v2-learning.png ;;
-    *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor or curves" >&2; exit 2 ;;
+    tuned) EVAL_EPISODES=20 train_and_enter ppo-tuned ppo-tuned "${TUNED[@]}" ;;
+    tuned-predictor) EVAL_EPISODES=20 train_and_enter ppo-tuned-predictor ppo-tuned+predictor "${TUNED[@]}" \
+                       --predictor-observation "$PREDICTOR" ;;
+    tuned-shaped) EVAL_EPISODES=20 train_and_enter ppo-tuned-shaped ppo-tuned+predictor-reward "${TUNED[@]}" \
+                    --predictor-reward "$PREDICTOR" ;;
+    tuned-curves) timed python scripts/learning_curves.py \
+                    --runs "$RUNS/ppo-tuned" "$RUNS/ppo-tuned-predictor" "$RUNS/ppo-tuned-shaped" \
+                    --labels "PPO tuned" "PPO tuned + predictor observation" "PPO tuned + predictor reward" \
+                    --out docs/leaderboard/SlipHold-v2-learning-tuned.png ;;
+    *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
+            "tuned-predictor, tuned-shaped or tuned-curves" >&2; exit 2 ;;
   esac
 }
-if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves; fi
+if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves; fi
 for s in "$@"; do stage "$s"; done

@@ -2,7 +2,8 @@
 # The SlipHold-v2 PPO sweep (issue 18): which training reward and exploration make PPO learn
 # a grip that holds more often. Each config of agents/hyperparams/sweeps/sliphold_v2_*.yml is
 # trained on 2 seeds at 50 000 steps and evaluated on 60 development episodes (root seed
-# 31337, never the leaderboard's 20261216), then tabulated by scripts/sweep_results.py.
+# 31337, never the leaderboard's 20261216), beside the reference policies on the same
+# episodes, then tabulated by scripts/sweep_results.py.
 #
 #   scripts/sliphold_v2_sweep.sh [config ...]        (default: every config)
 #
@@ -17,6 +18,7 @@ RUNS=out/v2-sweep
 DEV_SEED=31337
 EPISODES=60
 SEEDS=(0 1)
+REFERENCES=(no_reaction fragile_flag privileged_disturbance)
 sg() { timed python -m softgrasp_gym.cli "$@"; }
 if [ $# -eq 0 ]; then
   set -- $(ls agents/hyperparams/sweeps/sliphold_v2_*.yml | sed 's|.*/sliphold_v2_||; s|\.yml$||')
@@ -33,5 +35,9 @@ for config in "$@"; do
     pids+=($!)
   done
   for pid in "${pids[@]}"; do wait "$pid"; done
+done
+for policy in "${REFERENCES[@]}"; do
+  out="docs/leaderboard/sweep/ref-$policy.json"
+  [ -f "$out" ] || sg evaluate --policy "$policy" --env softgrasp/SlipHold-v2 --episodes "$EPISODES" --seed "$DEV_SEED" --out "$out"
 done
 timed python scripts/sweep_results.py --results docs/leaderboard/sweep --out docs/leaderboard/sweep/RESULTS.md

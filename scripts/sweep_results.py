@@ -1,7 +1,7 @@
 """Table of the SlipHold-v2 PPO sweep (scripts/sliphold_v2_sweep.sh).
 
-Reads ``<config>-seed<k>.json`` (``softgrasp evaluate --out``) from ``--results`` and writes a
-markdown table: per config, the success of each seed, the success over every seed's episodes
+Reads ``<config>-seed<k>.json`` and the reference policies' ``ref-<policy>.json``
+(``softgrasp evaluate --out``) from ``--results`` and writes a markdown table: per config, the success of each seed, the success over every seed's episodes
 pooled (Wilson 95 % interval), drops, crushes, the mean effort on sturdy and on fragile
 objects (did the learner read the ``fragile`` flag?) and the task's return (the spec's
 reward, whatever reward the run trained on).
@@ -22,17 +22,21 @@ import numpy as np
 from softgrasp_gym.leaderboard import wilson
 
 NAME = re.compile(r"^(?P<config>.+)-seed(?P<seed>\d+)\.json$")
+REFERENCE = re.compile(r"^ref-(?P<policy>.+)\.json$")
 
 
-def load(results: pathlib.Path) -> dict[str, dict[int, dict]]:
+def load(results: pathlib.Path) -> tuple[dict[str, dict[int, dict]], dict[str, dict[int, dict]]]:
+    """The configs' runs and the references, each ``{name: {seed: result}}`` (a reference has one, 0)."""
     runs: dict[str, dict[int, dict]] = collections.defaultdict(dict)
-    for path in sorted(results.glob("*-seed*.json")):
-        match = NAME.match(path.name)
-        if match:
+    references: dict[str, dict[int, dict]] = {}
+    for path in sorted(results.glob("*.json")):
+        if match := REFERENCE.match(path.name):
+            references[f"ref: {match['policy']}"] = {0: json.loads(path.read_text())}
+        elif match := NAME.match(path.name):
             runs[match["config"]][int(match["seed"])] = json.loads(path.read_text())
     if not runs:
         raise SystemExit(f"no <config>-seed<k>.json results in {results}")
-    return runs
+    return runs, references
 
 
 def row(config: str, seeds: dict[int, dict]) -> str:
@@ -56,7 +60,7 @@ def main() -> None:
     parser.add_argument("--results", type=pathlib.Path, required=True)
     parser.add_argument("--out", type=pathlib.Path, required=True)
     args = parser.parse_args()
-    runs = load(args.results)
+    runs, references = load(args.results)
     first = next(iter(next(iter(runs.values())).values()))
     lines = [
         f"# SlipHold-v2 PPO sweep: {first['episodes']} development episodes per seed (root seed {first['seed']})",
@@ -68,6 +72,7 @@ def main() -> None:
         "| config | success per seed | success, seeds pooled [95 %] | drops | crushes | effort, sturdy | effort, fragile | return |",
         "|---|---|---|---|---|---|---|---|",
         *(row(config, runs[config]) for config in sorted(runs)),
+        *(row(name, references[name]) for name in sorted(references)),
         "",
     ]
     args.out.write_text("\n".join(lines))
