@@ -16,6 +16,8 @@
 #              100 000 steps, 5 seeds (group ppo-tuned); tuned-predictor the same observing the
 #              v1 GRU, tuned-shaped the same trained on its FailurePredictorReward shaping;
 #              tuned-curves their learning curves (20 episodes per evaluation)
+#   select     every tuned seed on the sweep's 60 development episodes (root seed 31337), so that
+#              a seed can be chosen without looking at the spec's episodes
 #
 # Run it from a clean checkout (scripts/provenance.sh refuses a dirty tree); runs go to
 # out/v2-runs/ (not committed). Copy leaderboards/results/SlipHold-v2/ (its COMMAND file logs
@@ -31,6 +33,8 @@ PREDICTOR=softhand-averta17-v1-gru1
 RUNS=out/v2-runs
 SEEDS=(0 1 2 3 4)
 EVAL_EPISODES=5
+DEV_SEED=31337  # the development episodes of scripts/sliphold_v2_sweep.sh
+DEV_EPISODES=60
 # the sweep's winner (scripts/sliphold_v2_sweep.sh, docs/leaderboard/sweep/RESULTS.md) at twice its budget
 TUNED=(--hyperparams agents/hyperparams/sweeps/sliphold_v2_effort0-gsde.yml --timesteps 100000)
 sg() { timed python -m softgrasp_gym.cli "$@"; }
@@ -72,9 +76,21 @@ stage() {
                     --runs "$RUNS/ppo-tuned" "$RUNS/ppo-tuned-predictor" "$RUNS/ppo-tuned-shaped" \
                     --labels "PPO tuned" "PPO tuned + predictor observation" "PPO tuned + predictor reward" \
                     --out docs/leaderboard/SlipHold-v2-learning-tuned.png ;;
+    select)  # every tuned seed on the sweep's development episodes: the seed a user would pick, without the spec's
+      mkdir -p docs/leaderboard/selection
+      for name in ppo-tuned ppo-tuned-predictor ppo-tuned-shaped; do
+        for seed in "${SEEDS[@]}"; do
+          out="docs/leaderboard/selection/$name-seed$seed.json"
+          [ -f "$out" ] || sg evaluate --policy "$RUNS/safe/$name-seed$seed" --env softgrasp/SlipHold-v2 \
+            --episodes "$DEV_EPISODES" --seed "$DEV_SEED" --out "$out" &
+        done
+        wait
+      done
+      timed python scripts/sweep_results.py --results docs/leaderboard/selection \
+        --title "SlipHold-v2 tuned PPO seeds" --out docs/leaderboard/selection/RESULTS.md ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
-            "tuned-predictor, tuned-shaped or tuned-curves" >&2; exit 2 ;;
+            "tuned-predictor, tuned-shaped, tuned-curves or select" >&2; exit 2 ;;
   esac
 }
-if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves; fi
+if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves select; fi
 for s in "$@"; do stage "$s"; done

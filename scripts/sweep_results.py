@@ -1,4 +1,5 @@
-"""Table of the SlipHold-v2 PPO sweep (scripts/sliphold_v2_sweep.sh).
+"""Table of PPO runs on SlipHold-v2's development episodes: the sweep (scripts/sliphold_v2_sweep.sh)
+and the tuned seeds (scripts/sliphold_v2_leaderboard.sh select).
 
 Reads ``<config>-seed<k>.json`` and the reference policies' ``ref-<policy>.json``
 (``softgrasp evaluate --out``) from ``--results`` and writes a markdown table: per config, the success of each seed, the success over every seed's episodes
@@ -59,14 +60,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--results", type=pathlib.Path, required=True)
     parser.add_argument("--out", type=pathlib.Path, required=True)
+    parser.add_argument("--title", default="SlipHold-v2 PPO sweep")
     args = parser.parse_args()
     runs, references = load(args.results)
     first = next(iter(next(iter(runs.values())).values()))
     lines = [
-        f"# SlipHold-v2 PPO sweep: {first['episodes']} development episodes per seed (root seed {first['seed']})",
+        f"# {args.title}: {first['episodes']} development episodes per seed (root seed {first['seed']})",
         "",
-        "Made by `scripts/sliphold_v2_sweep.sh` (commands and commits in COMMAND); configs in",
-        "`agents/hyperparams/sweeps/`. Effort: the episode's mean motor force / nominal limit.",
+        "Made by `scripts/sliphold_v2_sweep.sh` or `scripts/sliphold_v2_leaderboard.sh select` (commands and",
+        "commits in COMMAND); configs in `agents/hyperparams/sweeps/`. Effort: the episode's mean motor force / nominal limit.",
         "Return: the task's reward, whatever reward the run trained on.",
         "",
         "| config | success per seed | success, seeds pooled [95 %] | drops | crushes | effort, sturdy | effort, fragile | return |",
