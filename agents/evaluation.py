@@ -28,6 +28,25 @@ from softgrasp_gym.agents.training import ObservationSetup, algorithms, check_en
 #: reaction at the labelled slip onset.
 PRIVILEGED_BASELINES = {"privileged_disturbance": 0.0, "privileged_disturbance_late": 0.5, "privileged_slip_onset": None}
 BASELINES = ("random", "no_reaction", "max_grip", "fragile_flag", "predictor_trigger", *PRIVILEGED_BASELINES)
+#: ``constant_grip:<g>``: the grip action held at ``g`` in [-1, 1] all episode (0 is
+#: ``no_reaction``'s nominal grip, 1 ``max_grip``'s full squeeze)
+CONSTANT_GRIP = "constant_grip:"
+
+
+def constant_grip_level(spec: str) -> float | None:
+    """The grip of a ``constant_grip:<g>`` policy, None for any other policy; a ``ValueError``
+    naming a level that is not a number in [-1, 1]."""
+    if not spec.startswith(CONSTANT_GRIP):
+        return None
+    text = spec[len(CONSTANT_GRIP):]
+    try:
+        level = float(text)
+    except ValueError:
+        level = float("nan")
+    if not -1.0 <= level <= 1.0:
+        raise ValueError(f"policy {spec!r}: the constant grip must be a number in [-1, 1] "
+                         f"(0 the nominal grip, 1 the full squeeze), got {text!r}")
+    return level
 
 
 def episode_seeds(root: int, n: int) -> list[int]:
@@ -74,6 +93,9 @@ def _baseline(spec: str, env: gym.Env, seed: int, predictor: str | None) -> Load
         return LoadedPolicy(baselines.MaxGrip(space), ObservationSetup(), spec)
     if spec == "fragile_flag":
         return LoadedPolicy(baselines.FragileFlagRule(space), ObservationSetup(), spec)
+    level = constant_grip_level(spec)
+    if level is not None:
+        return LoadedPolicy(baselines.ConstantGrip(space, level), ObservationSetup(), spec)
     if spec in PRIVILEGED_BASELINES:
         lag = PRIVILEGED_BASELINES[spec]
         policy = baselines.SlipOnsetReaction(space) if lag is None else baselines.DisturbanceReaction(space, lag)
@@ -117,7 +139,7 @@ def load_policy(spec: str, env_id: str, env_options: dict[str, Any], seed: int =
             checks, a run on another env, or a policy whose action or observation space
             does not match the env.
     """
-    if spec in BASELINES:
+    if spec in BASELINES or constant_grip_level(spec) is not None:
         privileged = spec in PRIVILEGED_BASELINES
         probe = gym.make(env_id, **{**env_options, "privileged": True} if privileged else env_options)
         try:

@@ -18,7 +18,8 @@ RUNS=out/v2-sweep
 DEV_SEED=31337
 EPISODES=60
 SEEDS=(0 1)
-REFERENCES=(no_reaction fragile_flag privileged_disturbance)
+# the fixed grips between nominal and full too: the simplest policies that could explain a learner
+REFERENCES=(no_reaction fragile_flag privileged_disturbance constant_grip:0.25 constant_grip:0.5 constant_grip:0.75)
 sg() { timed python -m softgrasp_gym.cli "$@"; }
 if [ $# -eq 0 ]; then
   set -- $(ls agents/hyperparams/sweeps/sliphold_v2_*.yml | sed 's|.*/sliphold_v2_||; s|\.yml$||')
@@ -37,7 +38,7 @@ for config in "$@"; do
   for pid in "${pids[@]}"; do wait "$pid"; done
 done
 for policy in "${REFERENCES[@]}"; do
-  out="docs/leaderboard/sweep/ref-$policy.json"
+  out="docs/leaderboard/sweep/ref-${policy//:/_}.json"
   [ -f "$out" ] || sg evaluate --policy "$policy" --env softgrasp/SlipHold-v2 --episodes "$EPISODES" --seed "$DEV_SEED" --out "$out"
 done
 timed python scripts/sweep_results.py --results docs/leaderboard/sweep --out docs/leaderboard/sweep/RESULTS.md

@@ -123,6 +123,27 @@ def test_unknown_policies_are_clear_errors(tmp_path):
         load_policy(str(tmp_path), ENV_ID, {})
 
 
+def test_a_constant_grip_policy_holds_its_level_between_the_nominal_and_the_full_grip():
+    records = {}
+    grips = {"no_reaction": 0.0, "constant_grip:0.0": 0.0, "constant_grip:0.5": 0.5, "max_grip": 1.0, "constant_grip:1": 1.0}
+    for spec, grip in grips.items():
+        loaded = load_policy(spec, ENV_ID, {})
+        obs, _ = (env := gym.make(ENV_ID)).reset(seed=3)
+        action, _ = loaded.policy.predict(batch(obs))
+        records[spec] = evaluate(spec, ENV_ID, 1, seed=5)["records"][0]
+        assert loaded.name == spec and action[0, 0] == grip
+        env.close()
+    assert records["constant_grip:0.0"] == records["no_reaction"]
+    assert records["constant_grip:1"] == records["max_grip"]
+    assert records["no_reaction"]["mean_effort"] < records["constant_grip:0.5"]["mean_effort"] < records["max_grip"]["mean_effort"]
+
+
+@pytest.mark.parametrize("spec", ["constant_grip:1.5", "constant_grip:", "constant_grip:nan", "constant_grip:half"])
+def test_a_bad_constant_grip_is_a_clear_error(spec):
+    with pytest.raises(ValueError, match=r"the constant grip must be a number in \[-1, 1\]"):
+        load_policy(spec, ENV_ID, {})
+
+
 # -- end to end (the CI training smoke test) ----------------------------------------------
 def test_train_save_load_evaluate_and_leaderboard_end_to_end(tmp_path, slip_net, capsys):
     hp = tmp_path / "hp.yml"
