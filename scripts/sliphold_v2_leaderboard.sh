@@ -15,7 +15,9 @@
 #   tuned      PPO on the sweep's winning config (reward without the effort term, gSDE) at
 #              100 000 steps, 5 seeds (group ppo-tuned); tuned-predictor the same observing the
 #              v1 GRU, tuned-shaped the same trained on its FailurePredictorReward shaping;
-#              tuned-curves their learning curves (20 episodes per evaluation)
+#              tuned-curves the learning curves of those trained (20 episodes per evaluation)
+#   constant   the fixed grips constant_grip:0.75 (the best of 0.25 / 0.5 / 0.75 on the sweep's
+#              development episodes) and constant_grip:0.25 (about the tuned learners' effort)
 #   select     every tuned seed on the sweep's 60 development episodes (root seed 31337), so that
 #              a seed can be chosen without looking at the spec's episodes
 #
@@ -37,6 +39,9 @@ DEV_SEED=31337  # the development episodes of scripts/sliphold_v2_sweep.sh
 DEV_EPISODES=60
 # the sweep's winner (scripts/sliphold_v2_sweep.sh, docs/leaderboard/sweep/RESULTS.md) at twice its budget
 TUNED=(--hyperparams agents/hyperparams/sweeps/sliphold_v2_effort0-gsde.yml --timesteps 100000)
+TUNED_NAMES=(ppo-tuned ppo-tuned-predictor ppo-tuned-shaped)
+declare -A TUNED_LABELS=([ppo-tuned]="PPO tuned" [ppo-tuned-predictor]="PPO tuned + predictor observation"
+                         [ppo-tuned-shaped]="PPO tuned + predictor reward")
 sg() { timed python -m softgrasp_gym.cli "$@"; }
 board() { sg leaderboard run --task SlipHold-v2 --workers "$WORKERS" --no-progress "$@"; }
 
@@ -72,13 +77,19 @@ stage() {
                        --predictor-observation "$PREDICTOR" ;;
     tuned-shaped) EVAL_EPISODES=20 train_and_enter ppo-tuned-shaped ppo-tuned+predictor-reward "${TUNED[@]}" \
                     --predictor-reward "$PREDICTOR" ;;
-    tuned-curves) timed python scripts/learning_curves.py \
-                    --runs "$RUNS/ppo-tuned" "$RUNS/ppo-tuned-predictor" "$RUNS/ppo-tuned-shaped" \
-                    --labels "PPO tuned" "PPO tuned + predictor observation" "PPO tuned + predictor reward" \
-                    --out docs/leaderboard/SlipHold-v2-learning-tuned.png ;;
+    tuned-curves)  # the tuned groups trained so far
+      local runs=() labels=()
+      for name in "${TUNED_NAMES[@]}"; do
+        [ -d "$RUNS/$name" ] && runs+=("$RUNS/$name") && labels+=("${TUNED_LABELS[$name]}")
+      done
+      timed python scripts/learning_curves.py --runs "${runs[@]}" --labels "${labels[@]}" \
+        --out docs/leaderboard/SlipHold-v2-learning-tuned.png ;;
+    constant)  # the best fixed grip of the sweep's development episodes, and the one of the tuned learners' effort
+      for grip in 0.75 0.25; do board --entry "constant_grip_$grip" --policy "constant_grip:$grip"; done ;;
     select)  # every tuned seed on the sweep's development episodes: the seed a user would pick, without the spec's
       mkdir -p docs/leaderboard/selection
-      for name in ppo-tuned ppo-tuned-predictor ppo-tuned-shaped; do
+      for name in "${TUNED_NAMES[@]}"; do
+        [ -d "$RUNS/$name" ] || continue
         for seed in "${SEEDS[@]}"; do
           out="docs/leaderboard/selection/$name-seed$seed.json"
           [ -f "$out" ] || sg evaluate --policy "$RUNS/safe/$name-seed$seed" --env softgrasp/SlipHold-v2 \
@@ -89,8 +100,8 @@ stage() {
       timed python scripts/sweep_results.py --results docs/leaderboard/selection \
         --title "SlipHold-v2 tuned PPO seeds" --out docs/leaderboard/selection/RESULTS.md ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
-            "tuned-predictor, tuned-shaped, tuned-curves or select" >&2; exit 2 ;;
+            "tuned-predictor, tuned-shaped, tuned-curves, constant or select" >&2; exit 2 ;;
   esac
 }
-if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves select; fi
+if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves constant select; fi
 for s in "$@"; do stage "$s"; done
