@@ -2,7 +2,9 @@
 # scripts/arapi_classifiers_v1.sh): refuse a dirty tree, check that softgrasp_gym is imported
 # from this checkout, and log each command with its wall time and commit to $LOG.
 # Needs LOG set before sourcing; sets COMMIT.
-if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
+# Outputs (leaderboards/results, docs: softgrasp_gym.leaderboard.OUTPUT_FOLDERS) may differ, as a
+# script run in stages appends to its COMMAND log; changed code or weights may not.
+if [ -n "$(git status --porcelain --untracked-files=no -- . ':(top,exclude)leaderboards/results' ':(top,exclude)docs')" ]; then
   echo "refusing to run on a dirty tree (commit first; the commit is recorded in $LOG)" >&2
   exit 1
 fi
