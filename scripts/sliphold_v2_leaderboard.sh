@@ -18,6 +18,7 @@
 #              tuned-curves the learning curves of those trained (20 episodes per evaluation)
 #   constant   the fixed grips constant_grip:0.75 (the best of 0.25 / 0.5 / 0.75 on the sweep's
 #              development episodes) and constant_grip:0.25 (about the tuned learners' effort)
+#   reaction   each tuned seed's grip before and after the disturbance starts (scripts/grip_reaction.py)
 #   select     every tuned seed on the sweep's 60 development episodes (root seed 31337), so that
 #              a seed can be chosen without looking at the spec's episodes
 #
@@ -99,9 +100,16 @@ stage() {
       done
       timed python scripts/sweep_results.py --results docs/leaderboard/selection \
         --title "SlipHold-v2 tuned PPO seeds" --out docs/leaderboard/selection/RESULTS.md ;;
+    reaction)  # does a tuned seed react to the disturbance? (30 development episodes; the privileged reaction as control)
+      local policies=(privileged_disturbance)
+      for name in "${TUNED_NAMES[@]}"; do
+        for seed in "${SEEDS[@]}"; do [ -d "$RUNS/safe/$name-seed$seed" ] && policies+=("$RUNS/safe/$name-seed$seed"); done
+      done
+      timed python scripts/grip_reaction.py --policies "${policies[@]}" --episodes 30 --seed 4242 \
+        --out docs/leaderboard/SlipHold-v2-reaction.json ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
-            "tuned-predictor, tuned-shaped, tuned-curves, constant or select" >&2; exit 2 ;;
+            "tuned-predictor, tuned-shaped, tuned-curves, constant, select or reaction" >&2; exit 2 ;;
   esac
 }
-if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves constant select; fi
+if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves constant select reaction; fi
 for s in "$@"; do stage "$s"; done
