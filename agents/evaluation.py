@@ -116,8 +116,8 @@ def _trained(spec: str, trust_pickle: bool) -> tuple[Any, str, ObservationSetup,
         policy, config = safe_policy.load_safe_policy(path)
         return policy, config["env_id"], _setup(config["observation"], str(path / safe_policy.CONFIG)), config["name"]
     if path.suffix != ".zip":
-        raise ValueError(f"unknown policy {spec!r}; expected one of {BASELINES}, a safe policy directory "
-                         "(softgrasp export-policy) or a model .zip (with --trust-pickle)")
+        raise ValueError(f"unknown policy {spec!r}; expected one of {BASELINES}, {CONSTANT_GRIP}G (G in [-1, 1]), "
+                         "a safe policy directory (softgrasp export-policy) or a model .zip (with --trust-pickle)")
     run = safe_policy.read_run(path)
     if not trust_pickle:
         raise ValueError(f"refusing to load {spec}: an SB3 .zip runs pickled code when loaded; export it once "
