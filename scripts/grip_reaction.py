@@ -32,9 +32,8 @@ BEFORE = (-1.0, 0.0)  # s around the disturbance start
 AFTER = (0.3, 1.3)
 
 
-def episode(loaded, seed: int) -> dict:
-    """One deterministic episode: the grip actions, their times and what was drawn."""
-    env = loaded.setup.wrap(gym.make(ENV_ID, privileged=loaded.privileged))
+def episode(loaded, env: gym.Env, seed: int) -> dict:
+    """One deterministic episode of ``env``: the grip actions, their times and what was drawn."""
     obs, _ = env.reset(seed=seed)
     sim = env.unwrapped.sim
     grips, times, state, first = [], [], None, True
@@ -48,7 +47,6 @@ def episode(loaded, seed: int) -> dict:
         if terminated or truncated:
             break
     start = disturbance_start(sim.perturbations)
-    env.close()
     grips, times = np.array(grips), np.array(times)
     record = {"seed": seed, "object": info["object"], "fragile": bool(info["fragile"]), "scenario": info["scenario"],
               "success": bool(info["is_success"]), "mean_grip": float(grips.mean()), "change": None}
@@ -97,7 +95,11 @@ def main() -> None:
     results = {"env_id": ENV_ID, "root_seed": args.seed, "before_s": BEFORE, "after_s": AFTER, "policies": {}}
     for spec in args.policies:
         loaded = load_policy(spec, ENV_ID, {})
-        records = [episode(loaded, seed) for seed in tqdm(episode_seeds(args.seed, args.episodes), desc=spec)]
+        env = loaded.setup.wrap(gym.make(ENV_ID, **loaded.env_options({})))
+        try:
+            records = [episode(loaded, env, seed) for seed in tqdm(episode_seeds(args.seed, args.episodes), desc=spec)]
+        finally:
+            env.close()
         results["policies"][spec] = {**summary(records), "records": records}
         s = results["policies"][spec]
         print(f"{spec}: success {s['success_rate']:.3f}; grip change after the disturbance "

@@ -131,11 +131,10 @@ def _run_agents(args) -> int:
         _check_backend(args)
         if args.predictor_reward_weight is not None and args.predictor_reward is None:
             raise ValueError("--predictor-reward-weight scales --predictor-reward's shaping: give --predictor-reward")
-        reward = {} if args.predictor_reward is None else {"predictor_reward": _predictor_name(args.predictor_reward)}
-        if args.predictor_reward_weight is not None:
-            reward["predictor_reward_weight"] = args.predictor_reward_weight
-        options = dict(timesteps=args.timesteps, predictor=_predictor_name(args.predictor_observation), **reward,
-                       env_options=args.env_options, hyperparams_path=args.hyperparams, eval_episodes=args.eval_episodes,
+        weight = {} if args.predictor_reward_weight is None else {"predictor_reward_weight": args.predictor_reward_weight}
+        options = dict(timesteps=args.timesteps, predictor=_predictor_name(args.predictor_observation),
+                       predictor_reward=_predictor_name(args.predictor_reward), **weight, env_options=args.env_options,
+                       hyperparams_path=args.hyperparams, eval_episodes=args.eval_episodes,
                        arguments={k: str(v) if isinstance(v, pathlib.Path) else v for k, v in vars(args).items()})
         if args.seeds is not None:
             train_seeds(args.algo, args.env, args.seeds, args.out, backend=args.backend, workers=args.workers,
