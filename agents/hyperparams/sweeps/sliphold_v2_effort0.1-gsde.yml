@@ -1,4 +1,4 @@
-# SlipHold-v2 PPO sweep (scripts/sliphold_v2_sweep.sh), config effort0.1-gsde: effort 0.1 and gSDE (noise drawn once per rollout; log std -2.5: about 0.4 of action noise, as default's).
+# SlipHold-v2 PPO sweep (scripts/sliphold_v2_sweep.sh), config effort0.1-gsde: effort 0.1 and gSDE (noise drawn once per rollout; log std -2.5: a grip-action std of 0.43 over noise draws at a reset observation, the default's 0.34, measured on the untrained policy).
 softgrasp/SlipHold-v2:
   policy: MultiInputPolicy
   n_envs: 4
