@@ -1,12 +1,12 @@
 """Env steps/s against raw MuJoCo physics, per physics version and hand, and the arm mount.
 
-For each physics version (v0, v1) and hand, three rollouts are timed through ``env.step``
+For each physics version (v0, v1, v2; ``--versions``) and hand, three rollouts are timed through ``env.step``
 (the full stack: action checks, wrist target, physics, IMU noise and window, slip vibration,
 friction model, labels, reward, info): ``open``, GraspLift with the hand held still and open
 before the object (in the lateral start the thumb rests on the rough cylinder's side);
 ``grasp``, GraspLift's scripted lateral grasp of the rough cylinder (approach, close, lift,
 hold); ``hold``, SlipHold's held grasp after its scripted hand-over (no scenario, nominal
-grip, no tilt). The same physics is then replayed with bare ``mujoco.mj_step(model, data,
+grip, no tilt; on v2, SlipHold-v1's task with ``physics="v2"``: no SlipHold id pins v2). The same physics is then replayed with bare ``mujoco.mj_step(model, data,
 nstep)`` from the same initial state, with the recorded actuator, force-limit, mocap,
 friction and applied-force inputs, so both runs integrate the same trajectory with the same
 contacts. ``python ms/step`` is the env's step time less the raw physics' (CPU time): what
@@ -17,6 +17,7 @@ a shared machine's load hits all alike; rates are medians over rounds, from wall
 and from the process's CPU time (``time.process_time``, which a busy neighbour inflates less).
 
     python benchmarks/step_throughput.py [--steps 600] [--repeats 5] [--hands softhand,rbo] [--rollouts open,hold]
+                                         [--versions v1,v2]
 """
 
 from __future__ import annotations
@@ -36,7 +37,9 @@ from softgrasp_gym.testing import hand_layouts
 
 OBJECT = "cylinder_rough"
 GRASP = "lateral"
-VERSIONS = ("v0", "v1")
+VERSIONS = ("v0", "v1", "v2")
+#: the SlipHold id whose task the ``hold`` rollout runs, per physics version (given as ``physics``)
+HOLD_ENV = {"v0": "softgrasp/SlipHold-v0", "v1": "softgrasp/SlipHold-v1", "v2": "softgrasp/SlipHold-v1"}
 
 
 ROLLOUTS = ("open", "grasp", "hold")
@@ -52,7 +55,7 @@ class Rollout:
     def make(self, version: str, hand: str, mount: str = "floating") -> gym.Env:
         layout = hand_layouts(hand)[0]
         if self.kind == "hold":
-            return gym.make(f"softgrasp/SlipHold-{version}", hand=hand, imu_layout=layout, mount=mount,
+            return gym.make(HOLD_ENV[version], physics=version, hand=hand, imu_layout=layout, mount=mount,
                             scenario="none", max_episode_steps=None)  # fmt: skip
         return gym.make(f"softgrasp/GraspLift-{version}", hand=hand, imu_layout=layout, mount=mount,
                         objects=OBJECT, grasp=GRASP, max_episode_steps=None)  # fmt: skip
@@ -131,8 +134,13 @@ def main() -> None:
     parser.add_argument("--hands", default=",".join(HANDS), help="comma-separated hands (default: all registered)")
     parser.add_argument("--no-arm", action="store_true", help="skip the panda mount")
     parser.add_argument("--rollouts", default=",".join(ROLLOUTS), help="comma-separated rollouts (default: all)")
+    parser.add_argument("--versions", default=",".join(VERSIONS), help="comma-separated physics versions (default: all)")
     args = parser.parse_args()
     hands = args.hands.split(",")
+    versions = args.versions.split(",")
+    unknown = sorted(set(versions) - set(VERSIONS))
+    if unknown:
+        parser.error(f"--versions: unknown physics {unknown}; expected from {list(VERSIONS)}")
     lengths = {"open": args.steps // 2, "grasp": args.steps, "hold": args.steps // 2}
     rollouts = [Rollout(kind, lengths[kind]) for kind in args.rollouts.split(",")]
     print(f"open, grasp: GraspLift, {OBJECT}, {GRASP} grasp; hold: SlipHold, no scenario; open, hold: "
@@ -142,10 +150,10 @@ def main() -> None:
           f"{'raw mj_step/s':>15} {'env/raw':>11} {'python ms/step':>14} {'panda env/s':>13}")  # fmt: skip
     results = {}
     for hand in hands:
-        replays = {(v, r.kind): r.record(v, hand) for v in VERSIONS for r in rollouts}
+        replays = {(v, r.kind): r.record(v, hand) for v in versions for r in rollouts}
         samples: dict = {}
         for _ in range(args.repeats):
-            for version in VERSIONS:
+            for version in versions:
                 for rollout in rollouts:
                     key = (version, rollout.kind)
                     s = samples.setdefault(key, {"env": [], "raw": [], "panda": []})
@@ -166,9 +174,10 @@ def main() -> None:
                   f"{panda}")  # fmt: skip
     for hand in hands:
         for kind in (r.kind for r in rollouts):
-            (e0, r0, n0), (e1, r1, n1) = results[hand, "v0", kind], results[hand, "v1", kind]
-            print(f"{hand} {kind}: v1 / v0 CPU rates: env {e1[1] / e0[1]:.2f}x, raw physics {r1[1] / r0[1]:.2f}x, "
-                  f"raw mj_step {r1[1] * n1 / (r0[1] * n0):.2f}x")  # fmt: skip
+            for old, new in zip(versions, versions[1:]):
+                (e0, r0, n0), (e1, r1, n1) = results[hand, old, kind], results[hand, new, kind]
+                print(f"{hand} {kind}: {new} / {old} CPU rates: env {e1[1] / e0[1]:.2f}x, raw physics "
+                      f"{r1[1] / r0[1]:.2f}x, raw mj_step {r1[1] * n1 / (r0[1] * n0):.2f}x")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -1,5 +1,5 @@
 """Print the model card's physics v1 GRU tables, with 95 % Wilson intervals, from the committed
-evaluations (docs/predictors/v1/softhand-averta17-v1-gruD/, written by scripts/predictors_v1.sh),
+evaluations (docs/predictors/v1/softhand-averta17-v1-gruD/, written by PHYSICS=v1 scripts/averta_predictors.sh),
 beside the v0 GRUs' (docs/predictors/softhand-averta17-gruD/) and the paper's figures.
 
 Run from the repository root: python scripts/model_card_v1_tables.py

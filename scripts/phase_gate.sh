@@ -9,7 +9,7 @@
 #   offline     the averta2021 v1 test file (root seed 12, 360 trials, approach to hold) replayed
 #               through the online loop of the v0 and v1 GRUs, with and without the gate
 #               (softgrasp predictor evaluate --phase-gate); needs $DATA/averta2021_test.h5
-#               (scripts/predictors_v1.sh makes it)
+#               (PHYSICS=v1 scripts/averta_predictors.sh makes it)
 #   sliphold    the GRU's warning on the nominal grip's episodes of SlipHold-v0 (v0 GRU) and
 #               SlipHold-v2 (v1 GRU), with and without the gate (scripts/trigger_lead.py)
 #   recovery    DualArmRecovery-v0's scripted controller on the v1 GRU, with and without the gate

@@ -1,13 +1,13 @@
-"""Figure of one dataset trial on physics v1: how a failure develops.
+"""Figure of one dataset trial: how a failure develops.
 
-Runs trial ``--index`` of ``--protocol`` under ``--seed`` (the dataset code path: the
-scripted grasp on GraspLift-v1) and plots against time: the object's displacement in the
+Runs trial ``--index`` of ``--protocol`` under ``--seed`` on ``--physics`` (the dataset code
+path: the scripted grasp on that physics' GraspLift) and plots against time: the object's displacement in the
 palm frame since the lift start (the label's 5 mm onset threshold marked) and its rotation;
 the glove (the largest angular rate over the IMUs, noise-free, and the 8-35 Hz content of
 the accelerometers); the closure encoder, the motor's force limit and the friction
 coefficient the friction model wrote; and the labels (phase, onset, drop).
 
-    python scripts/physics_figure.py --protocol averta2021 --seed 2 --index 5 --out docs/physics_v1_trial.png
+    python scripts/physics_figure.py --protocol averta2021 --seed 2 --index 5 --physics v2 --out docs/physics_v2_trial.png
 """
 
 from __future__ import annotations
@@ -20,15 +20,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from softgrasp_gym.datasets.protocols import trial_duration, trial_spec  # noqa: E402
+from softgrasp_gym.datasets.protocols import DEFAULT_PHYSICS, TRIAL_ENVS, trial_duration, trial_spec  # noqa: E402
 from softgrasp_gym.datasets.trial import make_trial_env, scripted_controller  # noqa: E402
 from softgrasp_gym.physics.friction import VelocityStrengtheningFriction  # noqa: E402
 from softgrasp_gym.physics.labels import PHASES  # noqa: E402
 
 
-def record(protocol: str, seed: int, index: int) -> dict:
+def record(protocol: str, seed: int, index: int, physics: str) -> dict:
     spec = trial_spec(protocol, index, seed, "softhand")
-    env = make_trial_env(spec)
+    env = make_trial_env(spec, physics)
     obs, info = env.reset(seed=spec.env_seed)
     sim = env.sim
     friction = next(p for p in sim.perturbations if isinstance(p, VelocityStrengtheningFriction))
@@ -49,7 +49,7 @@ def record(protocol: str, seed: int, index: int) -> dict:
     labels = info["labels"]
     env.close()
     t, dx, dy, dz, turn, gyro, acc, closure, limit, mu, phase = (list(c) for c in zip(*rows))
-    return {"spec": spec, "info": info, "t": np.array(t), "shift": np.array([dx, dy, dz]).T, "turn": np.array(turn),
+    return {"spec": spec, "physics": physics, "info": info, "t": np.array(t), "shift": np.array([dx, dy, dz]).T, "turn": np.array(turn),
             "gyro": np.array(gyro), "acc": np.array(acc), "closure": np.array(closure), "limit": np.array(limit),
             "mu": np.array(mu, dtype=float), "phase": np.array(phase), "onset": labels["slip_onset"],
             "drop": labels["drop_time"], "direction": labels["slip_direction"]}  # fmt: skip
@@ -104,7 +104,7 @@ def plot(r: dict, out: str) -> None:
             if time is not None:
                 ax.axvline(time, color="k", ls=style, lw=0.8)
     o2d = "" if r["onset"] is None or r["drop"] is None else f", onset -> drop {r['drop'] - r['onset']:.2f} s"
-    fig.suptitle(f"{spec.protocol} trial {spec.index} (seed {spec.env_seed}): {spec.object}, {spec.grasp} grasp, "
+    fig.suptitle(f"{spec.protocol} trial {spec.index} (seed {spec.env_seed}, physics {r['physics']}): {spec.object}, {spec.grasp} grasp, "
                  f"{spec.scenario}; {r['direction'] or 'no'} slip{o2d}", fontsize=9)  # fmt: skip
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -115,9 +115,10 @@ def main() -> None:
     parser.add_argument("--protocol", default="averta2021")
     parser.add_argument("--seed", type=int, default=2)
     parser.add_argument("--index", type=int, default=5)
-    parser.add_argument("--out", default="docs/physics_v1_trial.png")
+    parser.add_argument("--physics", default=DEFAULT_PHYSICS, choices=sorted(TRIAL_ENVS))
+    parser.add_argument("--out", default="docs/physics_v2_trial.png")
     args = parser.parse_args()
-    r = record(args.protocol, args.seed, args.index)
+    r = record(args.protocol, args.seed, args.index, args.physics)
     plot(r, args.out)
     print(f"wrote {args.out}: onset {r['onset']}, drop {r['drop']}, direction {r['direction']}")
 

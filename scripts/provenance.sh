@@ -1,5 +1,5 @@
-# Sourced by the scripts that make committed results (scripts/predictors_v1.sh, sliphold_v2_leaderboard.sh,
-# scripts/arapi_classifiers_v1.sh): refuse a dirty tree, check that softgrasp_gym is imported
+# Sourced by the scripts that make committed results (scripts/averta_predictors.sh, sliphold_v2_leaderboard.sh,
+# scripts/arapi_classifiers.sh): refuse a dirty tree, check that softgrasp_gym is imported
 # from this checkout, and log each command with its wall time and commit to $LOG.
 # Needs LOG set before sourcing; sets COMMIT.
 # Outputs (leaderboards/results, docs: softgrasp_gym.leaderboard.OUTPUT_FOLDERS) may differ, as a

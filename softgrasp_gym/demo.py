@@ -1,4 +1,4 @@
-"""``softgrasp demo``: the scripted grasp on every eigen-object and handle (GraspLift-v1).
+"""``softgrasp demo``: the scripted grasp on every eigen-object and handle (GraspLift-v2).
 
 Prints a table (object, mass, friction, lifted?, held?, max slip) and writes a PNG of the
 IMU streams of one success and one failure, in the style of the seed papers' figures.
@@ -18,7 +18,7 @@ from softgrasp_gym.io import atomic_path, check_writable
 from softgrasp_gym.models.objects import OBJECT_GROUPS
 
 DEMO_OBJECTS = OBJECT_GROUPS["eigen"] + OBJECT_GROUPS["handles"]
-DEMO_ENV = "softgrasp/GraspLift-v1"  # the newest physics
+DEMO_ENV = "softgrasp/GraspLift-v2"  # the newest physics
 
 
 @dataclasses.dataclass

@@ -32,10 +32,18 @@ from softgrasp_gym.datasets.generate import (
 )
 from softgrasp_gym.datasets.protocols import trial_spec
 from softgrasp_gym.datasets.segment import segment, sequences, stratified_split
-from softgrasp_gym.datasets.storage import ARRAYS, CHANNELS, SCHEMA_VERSION, TRIAL_ATTRS, load_dataset
+from softgrasp_gym.datasets.storage import (
+    ARRAYS,
+    CHANNELS,
+    READABLE_SCHEMAS,
+    SCHEMA_VERSION,
+    TRIAL_ATTRS,
+    load_dataset,
+)
 from softgrasp_gym.datasets.trial import TrialRecord
 from softgrasp_gym.models.objects import OBJECT_GROUPS
 from softgrasp_gym.physics.labels import CLASSES_3, TrialLabels
+from softgrasp_gym.physics.versions import PHYSICS
 from softgrasp_gym.sim import PhysicsError
 
 DATA = pathlib.Path(__file__).parent / "data"
@@ -57,8 +65,9 @@ def _same_data(a, b) -> None:
 # --------------------------------------------------------------------------- fake physics
 
 
-def _fake_record(spec, duration):
-    """A synthetic trial whose data depend only on the spec (the env seed included)."""
+def _fake_record(spec, duration, physics="v2"):
+    """A synthetic trial whose data depend only on the spec (the env seed included); the
+    signature of :func:`~softgrasp_gym.datasets.trial.run_trial`."""
     n = int(round(duration * 70))
     rng = np.random.default_rng(spec.env_seed)
     labels = TrialLabels(False, 1.0, None, None, None, "success", "success", None)
@@ -80,7 +89,7 @@ def _fake_record(spec, duration):
 def test_physics_errors_are_retried_with_derived_seeds_then_skipped(tmp_path, monkeypatch):
     seed0 = {i: trial_spec("arapi2020", i, 5, "softhand").env_seed for i in range(4)}
 
-    def flaky(spec, duration):
+    def flaky(spec, duration, physics):
         if spec.index == 1 and spec.env_seed == seed0[1]:
             raise PhysicsError("diverged on the first attempt")
         if spec.index == 2:
@@ -108,6 +117,37 @@ def test_physics_errors_are_retried_with_derived_seeds_then_skipped(tmp_path, mo
     with pytest.raises(KeyError, match="skipped"):
         data.trial(2)
     assert not parts_dir_for(out).exists()
+
+
+def test_generation_runs_and_records_the_chosen_physics(tmp_path, monkeypatch):
+    ran = []
+
+    def recording(spec, duration, physics):
+        ran.append(physics)
+        return _fake_record(spec, duration)
+
+    monkeypatch.setattr(trial_module, "run_trial", recording)
+    generate("arapi2020", 1, 1, "softhand", tmp_path / "new.h5", progress=False, duration=0.5)
+    generate("arapi2020", 1, 1, "softhand", tmp_path / "old.h5", progress=False, duration=0.5, physics="v1")
+    assert ran == ["v2", "v1"]  # the default is the newest physics
+    for name, physics in (("new", "v2"), ("old", "v1")):
+        attrs = load_dataset(tmp_path / f"{name}.h5").attrs
+        assert (attrs["schema_version"], attrs["physics"]) == (SCHEMA_VERSION, physics) == (4, physics)
+    with pytest.raises(GenerationError, match=r"datasets are made on physics \['v1', 'v2'\], got 'v0'"):
+        generate("arapi2020", 1, 1, "softhand", tmp_path / "v0.h5", progress=False, duration=0.5, physics="v0")
+    assert not (tmp_path / "v0.h5").exists()
+    with pytest.raises(GenerationError, match="physics='v2', this run has 'v1'"):  # resume checks the physics
+        generate("arapi2020", 1, 1, "softhand", tmp_path / "new.h5", resume=True, progress=False, duration=0.5,
+                 physics="v1")  # fmt: skip
+
+
+def test_trial_env_runs_the_chosen_physics():
+    spec = trial_spec("averta2021", 0, 0, "softhand")
+    for physics in ("v1", "v2"):
+        env = trial_module.make_trial_env(spec, physics)
+        assert env.options.physics.name == physics
+        assert env.options.scene == PHYSICS[physics].scene
+        env.close()
 
 
 def test_resume_of_a_complete_file_and_overwrite(tmp_path, monkeypatch):
@@ -202,6 +242,7 @@ BASE = ["--protocol", "arapi2020", "--n", "2", "--seed", "0"]
     [
         (["--protocol", "arapi2021", "--n", "2", "--seed", "0"], "invalid choice: 'arapi2021'"),
         ([*BASE, "--hand", "shadow"], "invalid choice: 'shadow'"),
+        ([*BASE, "--physics", "v0"], "invalid choice: 'v0'"),
         (["--protocol", "arapi2020", "--n", "0", "--seed", "0"], "--n: must be a positive integer, got 0"),
         (["--protocol", "arapi2020", "--n", "-4", "--seed", "0"], "must be a positive integer, got -4"),
         (["--protocol", "arapi2020", "--n", "two", "--seed", "0"], "not an integer: 'two'"),
@@ -287,7 +328,8 @@ def samples():
 def test_sample_files_follow_the_schema(samples):
     for name, data in samples.items():
         a = data.attrs
-        assert a["schema_version"] == SCHEMA_VERSION and a["protocol"] == name
+        # the samples are physics v1 files of schema 3, which the reader of schema 4 still reads
+        assert (a["schema_version"], a["physics"], a["protocol"]) == (3, "v1", name) and 3 in READABLE_SCHEMAS
         assert a["sample_rate"] == 70.0 and a["channels"] == CHANNELS == "ax ay az gx gy gz"
         assert a["hand"] == "softhand" and a["imu_layout"] == {"averta2021": "averta17", "arapi2020": "arapi16"}[name]
         assert len(data) + len(data.skipped) == a["n_trials"]
@@ -472,8 +514,14 @@ def test_lead_segments_end_delta_before_the_drop_and_leak_nothing(samples, delta
     assert segs.excluded["drop_before_delta"] == sum(
         t.class2 == "failure" and _drop_index(t) - cut <= t.sample_index(t.meta["lift_time"]) for t in data
     )
-    result = leakage_baseline(segs, n_splits=10)
-    assert abs(result.worst_excess) <= 0.03, result.summary()
+    # a success ends where some failure ends (relative to the lift), so the end time does not
+    # tell success from failure; the lengths and padding are equal, so they tell nothing
+    success = segs.label == CLASSES_3.index("success")
+    offsets = segs.end - segs.lift
+    assert success.any() and (~success).any()
+    assert set(offsets[success].tolist()) <= set(offsets[~success].tolist())
+    result = leakage_baseline(segs, n_splits=10, features=("length", "pad"))
+    assert result.worst_excess == 0.0, result.summary()
     assert np.array_equal(segment(data, delta, mode="lead").x, segs.x)  # success ends are seeded
     with pytest.raises(ValueError, match="offset applies to mode='aligned' only"):
         segment(data, delta, mode="lead", offset=-1.0)

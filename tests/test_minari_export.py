@@ -59,8 +59,8 @@ def test_actions_are_the_commands_the_trials_ran(tmp_path, root, monkeypatch):
     sent: dict[int, list[np.ndarray]] = {}
     make = trial_module.make_trial_env
 
-    def spying_env(spec):
-        env = make(spec)
+    def spying_env(spec, physics):
+        env = make(spec, physics)
         step, actions = env.step, sent.setdefault(spec.env_seed, [])
         env.step = lambda action: (actions.append(np.array(action)), step(action))[1]
         return env

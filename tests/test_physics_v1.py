@@ -3,6 +3,7 @@ the synergy drive and the velocity-strengthening friction, on measured quantitie
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -15,7 +16,7 @@ from softgrasp_gym.controllers import ScriptedGrasp
 from softgrasp_gym.models.hands import SoftHandSpec
 from softgrasp_gym.models.scene import SceneSpec, build_scene
 from softgrasp_gym.physics.friction import FrictionSpec, VelocityStrengtheningFriction
-from softgrasp_gym.physics.versions import PHYSICS, V1_SCENE, PhysicsSpec, resolve_physics
+from softgrasp_gym.physics.versions import PHYSICS, V1_SCENE, V2_SCENE, PhysicsSpec, resolve_physics
 from softgrasp_gym.tasks.options import TaskOptions
 
 
@@ -28,8 +29,14 @@ def test_registered_ids_pin_their_physics():
             assert options.physics is PHYSICS[version]
             assert options.scene == PHYSICS[version].scene
             env.close()
+    env = gym.make("softgrasp/GraspLift-v2")
+    assert env.unwrapped.options.physics is PHYSICS["v2"] and env.unwrapped.options.scene == V2_SCENE
+    env.close()
     assert PHYSICS["v0"].scene == SceneSpec() and PHYSICS["v0"].friction is None and PHYSICS["v0"].hands == ()
     assert V1_SCENE.n_substeps == 4 and V1_SCENE.noslip_iterations == 0 and V1_SCENE.integrator == "implicit"
+    # v2 is v1 with contacts a third as stiff, nothing else
+    assert V2_SCENE == dataclasses.replace(V1_SCENE, contact_timeconst=0.035)
+    assert (PHYSICS["v2"].hands, PHYSICS["v2"].friction) == (PHYSICS["v1"].hands, PHYSICS["v1"].friction)
 
 
 def test_explicit_options_win_over_the_version():
@@ -44,7 +51,7 @@ def test_explicit_options_win_over_the_version():
     assert TaskOptions(hand="rbo", physics="v1").hand_builder().name == "rbo"
 
 
-@pytest.mark.parametrize("bad", ["v2", "", None, 1, SceneSpec()])
+@pytest.mark.parametrize("bad", ["v3", "", None, 1, SceneSpec()])
 def test_unknown_physics_is_an_error_naming_it(bad):
     with pytest.raises(ValueError, match="physics"):
         resolve_physics(bad)

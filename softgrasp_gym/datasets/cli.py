@@ -33,7 +33,7 @@ def _trial_count(text: str) -> int:
 
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add the ``dataset`` command to the top-level sub-parsers ``sub``."""
-    from softgrasp_gym.datasets.protocols import DURATION_RANGE, PROTOCOLS
+    from softgrasp_gym.datasets.protocols import DEFAULT_PHYSICS, DURATION_RANGE, PROTOCOLS, TRIAL_ENVS
     from softgrasp_gym.models.hands import HANDS
 
     dataset = sub.add_parser("dataset", help="labelled IMU datasets: generate, info, plot, baseline, merge, export")
@@ -44,6 +44,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     gen.add_argument("--n", required=True, type=_trial_count, help=f"number of trials (indices 0..N-1, N <= {MAX_TRIALS})")
     gen.add_argument("--seed", required=True, type=seed, help="root seed of the trial specs, in [0, 2**32)")
     gen.add_argument("--hand", default="softhand", choices=sorted(HANDS))
+    gen.add_argument("--physics", default=DEFAULT_PHYSICS, choices=sorted(TRIAL_ENVS),
+                     help=f"physics version the trials run on (default {DEFAULT_PHYSICS})")
     gen.add_argument("--out", required=True, type=pathlib.Path, help="output .h5 file")
     gen.add_argument("--workers", type=positive_int, default=1, help="parallel processes (default 1)")
     gen.add_argument("--backend", choices=("local", "ray"), default="local",
@@ -135,7 +137,8 @@ def _generate(args, sub) -> int:
     try:
         report = generate(args.protocol, args.n, args.seed, args.hand, args.out, workers=args.workers,
                           resume=args.resume, overwrite=args.overwrite, progress=not args.no_progress,
-                          duration=args.duration, backend=args.backend, address=args.address)  # fmt: skip
+                          duration=args.duration, backend=args.backend, address=args.address,
+                          physics=args.physics)  # fmt: skip
     except GenerationError as error:
         sub.error(str(error))
     if report.already_complete:
@@ -163,7 +166,7 @@ def _export(args, sub) -> int:
 
 def _info(args, data) -> int:
     a = data.attrs
-    print(f"{args.data}: schema {a['schema_version']}, protocol {a['protocol']}, hand {a['hand']}, "
+    print(f"{args.data}: schema {a['schema_version']}, physics {a['physics']}, protocol {a['protocol']}, hand {a['hand']}, "
           f"layout {a['imu_layout']}, root seed {a['root_seed']}, {len(data)}/{a['n_trials']} trials stored, "
           f"{len(data.skipped)} skipped {[s['index'] for s in data.skipped] or ''}")  # fmt: skip
     print(f"class2: {data.class_counts('class2')}; class3: {data.class_counts('class3')}")

@@ -37,10 +37,11 @@ from tqdm import tqdm
 
 from softgrasp_gym.arguments import SEED_LIMIT
 from softgrasp_gym.datasets.protocols import (
+    DEFAULT_PHYSICS,
     LAYOUT,
-    PHYSICS,
     PROTOCOLS,
     check_duration,
+    check_physics,
     check_protocol,
     trial_duration,
     trial_spec,
@@ -83,10 +84,12 @@ def parts_dir_for(out: pathlib.Path) -> pathlib.Path:
     return out.with_name(out.name + ".parts")
 
 
-def check_settings(protocol: str, n: int, root_seed: int, hand: str, workers: int = 1) -> None:
+def check_settings(protocol: str, n: int, root_seed: int, hand: str, workers: int = 1,
+                   physics: str = DEFAULT_PHYSICS) -> None:  # fmt: skip
     """Validate the scalar settings (cheap; raises GenerationError)."""
     try:
         check_protocol(protocol)
+        check_physics(physics)
     except ValueError as error:
         raise GenerationError(str(error)) from None
     if hand not in HANDS:
@@ -103,7 +106,7 @@ def _is_int(value) -> bool:
     return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
 
 
-def check_buildable(protocol: str, hand: str, root_seed: int = 0) -> None:
+def check_buildable(protocol: str, hand: str, root_seed: int = 0, physics: str = DEFAULT_PHYSICS) -> None:
     """Fail early when ``hand`` cannot run ``protocol`` (e.g. ``rbo`` has no ``averta17``
     glove) or the protocol's objects are missing: builds the env of trial 0 once."""
     from softgrasp_gym.datasets.trial import make_trial_env
@@ -116,7 +119,7 @@ def check_buildable(protocol: str, hand: str, root_seed: int = 0) -> None:
             "softgrasp_gym.models.objects does not define"
         ) from None
     try:
-        env = make_trial_env(spec)
+        env = make_trial_env(spec, physics)
     except ValueError as error:
         raise GenerationError(
             f"hand {hand!r} cannot run protocol {protocol!r} (IMU layout {LAYOUT[protocol]!r}): {error}"
@@ -124,10 +127,10 @@ def check_buildable(protocol: str, hand: str, root_seed: int = 0) -> None:
     env.close()
 
 
-def _header(protocol: str, hand: str, root_seed: int, duration: float) -> dict:
+def _header(protocol: str, hand: str, root_seed: int, duration: float, physics: str) -> dict:
     return {
         "schema_version": storage.SCHEMA_VERSION,
-        "physics": PHYSICS,
+        "physics": physics,
         "protocol": protocol,
         "hand": hand,
         "root_seed": int(root_seed),
@@ -136,19 +139,20 @@ def _header(protocol: str, hand: str, root_seed: int, duration: float) -> dict:
 
 
 def run_index(protocol: str, index: int, root_seed: int, hand: str, parts_dir: str, duration: float,
-              max_attempts: int = MAX_ATTEMPTS) -> tuple[int, str, int]:  # fmt: skip
-    """Simulate trial ``index`` (with retries) and write its part; returns (index, status, attempts)."""
+              physics: str = DEFAULT_PHYSICS, max_attempts: int = MAX_ATTEMPTS) -> tuple[int, str, int]:  # fmt: skip
+    """Simulate trial ``index`` on ``physics`` (with retries) and write its part; returns
+    (index, status, attempts)."""
     from softgrasp_gym.datasets.trial import run_trial
     from softgrasp_gym.sim import PhysicsError
 
     parts = pathlib.Path(parts_dir)
-    header = _header(protocol, hand, root_seed, duration)
+    header = _header(protocol, hand, root_seed, duration, physics)
     spec = trial_spec(protocol, index, root_seed, hand)
     errors = []
     for attempt in range(max_attempts):
         seed = attempt_seed(spec.env_seed, attempt)
         try:
-            record = run_trial(dataclasses.replace(spec, env_seed=seed), duration)
+            record = run_trial(dataclasses.replace(spec, env_seed=seed), duration, physics)
         except PhysicsError as error:
             errors.append({"env_seed": seed, "error": str(error)})
             continue
@@ -187,10 +191,11 @@ def generate(
     duration: float | None = None,
     backend: str = "local",
     address: str | None = None,
+    physics: str = DEFAULT_PHYSICS,
 ) -> GenerationReport:
-    """Generate trials ``0..n-1`` of ``protocol`` into the HDF5 file ``out``, each
-    ``duration`` seconds long (default: the protocol's), on ``workers`` local processes or,
-    with ``backend="ray"``, on the Ray cluster at ``address`` (None: a new local instance).
+    """Generate trials ``0..n-1`` of ``protocol`` on ``physics`` into the HDF5 file ``out``,
+    each ``duration`` seconds long (default: the protocol's), on ``workers`` local processes
+    or, with ``backend="ray"``, on the Ray cluster at ``address`` (None: a new local instance).
 
     Raises:
         GenerationError: bad settings, ``out`` (or its parts folder) exists without
@@ -198,7 +203,7 @@ def generate(
             holds parts of another generation; nothing is written in these cases.
     """
     t0 = time.perf_counter()
-    check_settings(protocol, n, root_seed, hand, workers)
+    check_settings(protocol, n, root_seed, hand, workers, physics)
     try:
         check_backend(backend, workers, address)
     except ValueError as error:
@@ -214,8 +219,8 @@ def generate(
     if not (resume or overwrite) and (out.exists() or parts.exists()):
         what = out if out.exists() else parts
         raise GenerationError(f"{what} already exists; pass --resume to continue it or --overwrite to replace it")
-    check_buildable(protocol, hand, root_seed)
-    header = _header(protocol, hand, root_seed, duration)
+    check_buildable(protocol, hand, root_seed, physics)
+    header = _header(protocol, hand, root_seed, duration, physics)
     if resume and out.exists() and not parts.exists():
         why = _matches(out, header, n)
         if why is not None:
@@ -235,12 +240,12 @@ def generate(
         stray.unlink()  # temporaries of a killed run (parts, or the consolidated file)
 
     if backend == "ray":
-        calls = [(protocol, i, root_seed, hand, str(parts.resolve()), duration) for i in todo]
+        calls = [(protocol, i, root_seed, hand, str(parts.resolve()), duration, physics) for i in todo]
         tasks = run_tasks(run_index, calls, backend="ray", address=address, progress=progress,
                           desc=f"{protocol} trials", unit="trial")
         statuses = {index: (status, attempts) for _, (index, status, attempts) in tasks}
     else:
-        statuses = _run(protocol, todo, root_seed, hand, parts, duration, workers, progress)
+        statuses = _run(protocol, todo, root_seed, hand, parts, duration, physics, workers, progress)
     skipped, stored = _consolidate(out, parts, header, n)
     shutil.rmtree(parts)
     fsync_dir(out.parent)
@@ -274,19 +279,20 @@ def _scan_parts(parts: pathlib.Path, header: dict, n: int, resume: bool) -> tupl
     return todo, reused, len(corrupt)
 
 
-def _run(protocol, todo, root_seed, hand, parts, duration, workers, progress) -> dict[int, tuple[str, int]]:
+def _run(protocol, todo, root_seed, hand, parts, duration, physics, workers, progress) -> dict[int, tuple[str, int]]:
     statuses: dict[int, tuple[str, int]] = {}
     bar = tqdm(total=len(todo), disable=not progress, desc=f"{protocol} trials", unit="trial")
     try:
         if workers == 1 or len(todo) <= 1:
             for i in todo:
-                index, status, attempts = run_index(protocol, i, root_seed, hand, str(parts), duration)
+                index, status, attempts = run_index(protocol, i, root_seed, hand, str(parts), duration, physics)
                 statuses[index] = (status, attempts)
                 bar.update(1)
             return statuses
         context = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(min(workers, len(todo)), mp_context=context) as pool:
-            futures = [pool.submit(run_index, protocol, i, root_seed, hand, str(parts), duration) for i in todo]
+            futures = [pool.submit(run_index, protocol, i, root_seed, hand, str(parts), duration, physics)
+                       for i in todo]  # fmt: skip
             try:
                 for future in concurrent.futures.as_completed(futures):
                     index, status, attempts = future.result()

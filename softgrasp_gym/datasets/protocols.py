@@ -1,10 +1,11 @@
-"""Dataset protocols: which trials a paper's acquisition campaign is made of (physics v1).
+"""Dataset protocols: which trials a paper's acquisition campaign is made of.
 
 Every trial is a :class:`TrialSpec` derived from one root seed: trial ``i`` gets the
 ``numpy.random.SeedSequence(root, spawn_key=(i,))`` child, whose first spawned stream draws
 the protocol's choices (object, grasp) and whose second seeds the env. The same root seed
 therefore gives the same trials, whatever the number of workers or the order in which they
-run. Trials run on ``GraspLift-v1`` (:data:`PHYSICS`).
+run. Trials run on the GraspLift version of the chosen physics (:data:`TRIAL_ENVS`; the
+default :data:`DEFAULT_PHYSICS`, ``v2``).
 
 | protocol | objects and grasps | layout | scenarios (labels come from the simulation) |
 |---|---|---|---|
@@ -51,8 +52,9 @@ TRIAL_DURATIONS = {"arapi2020": 7.0, "averta2021": 11.0, "everyday": 11.0}
 DURATION_RANGE = (1 / 70, 600.0)
 LIFT_SPEED = 0.03  # m/s, the scripted arm's lift in every protocol
 EVERYDAY_GROUP = "everyday"
-PHYSICS = "v1"  # the physics version every protocol's trials run on
-TRIAL_ENV = "softgrasp/GraspLift-v1"
+#: the env a protocol's trials run on, per physics version a dataset can be made on
+TRIAL_ENVS = {"v1": "softgrasp/GraspLift-v1", "v2": "softgrasp/GraspLift-v2"}
+DEFAULT_PHYSICS = "v2"
 
 #: Motor force fractions that make the everyday protocol's weak-closure trials slip.
 SLIP_EFFORT = (0.12, 0.3)
@@ -116,6 +118,13 @@ def check_duration(duration: float) -> float:
         raise ValueError(f"duration must be a number of seconds in [{low:.4g}, {high:g}] "
                          f"(one 70 Hz sample to 10 minutes), got {duration!r}")
     return float(duration)
+
+
+def check_physics(name: str) -> str:
+    """``name`` if datasets can be made on that physics version, else a ValueError naming it."""
+    if name not in TRIAL_ENVS:
+        raise ValueError(f"datasets are made on physics {sorted(TRIAL_ENVS)}, got {name!r}")
+    return name
 
 
 def check_protocol(name: str) -> str:

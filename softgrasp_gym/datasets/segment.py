@@ -29,7 +29,9 @@ its drop (the paper's cut, so the network sees the slip as it develops): all seg
 ``length`` long (default :data:`LEAD_LENGTH`); a failure's ends ``delta`` before its drop,
 and must end after the lift start (else it is excluded as ``drop_before_delta``); a
 success's ends at a time after its lift start drawn from the failures' own end times
-(seeded by the trial index), so that end times follow one distribution whatever the class.
+(seeded by the trial index), so that end times follow one distribution for successes and
+failures. Central and lateral failures keep their own end times: where their drops come at
+different times, the end time tells them apart (use ``aligned`` to rule that out).
 A segment may begin before the lift start (the closing phase).
 
 All rules exclude, and count, trials whose 3-class label is ``None`` (a failure of unknown

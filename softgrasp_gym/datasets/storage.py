@@ -1,10 +1,11 @@
 """HDF5 storage of labelled IMU datasets: the file layout, part files and the reader.
 
-File layout (``schema_version`` 3; HDF5 file format 1.10 or later)::
+File layout (``schema_version`` 4; HDF5 file format 1.10 or later)::
 
     /                           root attributes:
-        schema_version          int, 3 (2 added lift_speed; 3: physics v1, weak_ramp, pull_force, pull_delay)
-        physics                 the physics version the trials ran on ("v1": GraspLift-v1)
+        schema_version          int, 4 (2 added lift_speed; 3: physics v1, weak_ramp, pull_force, pull_delay;
+                                4: physics v1 or v2, the layout unchanged). Files of schema 3 are read too.
+        physics                 the physics version the trials ran on ("v1": GraspLift-v1, "v2": GraspLift-v2)
         protocol                "arapi2020" | "averta2021" | "everyday"
         hand                    "softhand" | "rbo" | ...
         imu_layout              "arapi16" | "averta17"
@@ -59,7 +60,9 @@ import numpy as np
 
 from softgrasp_gym.io import atomic_path
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
+#: schema versions the reader accepts: 3 (physics v1) has schema 4's layout
+READABLE_SCHEMAS = (3, 4)
 #: HDF5 format bounds: 1.10 features (compact chunk indexes: ~20 kB less per trial)
 LIBVER = ("v110", "latest")
 SAMPLE_RATE = 70.0
@@ -423,9 +426,9 @@ def _read_dataset(f: h5py.File, path: pathlib.Path) -> Dataset:
     attrs = {k: _plain(v) for k, v in f.attrs.items()}
     if "schema_version" not in attrs:
         raise ValueError(f"{path}: missing root attribute 'schema_version' (not a softgrasp dataset?)")
-    if attrs["schema_version"] != SCHEMA_VERSION:
+    if attrs["schema_version"] not in READABLE_SCHEMAS:
         raise ValueError(
-            f"{path}: schema_version {attrs['schema_version']} is not supported (this reader reads {SCHEMA_VERSION})"
+            f"{path}: schema_version {attrs['schema_version']} is not supported (this reader reads {READABLE_SCHEMAS})"
         )
     missing = [k for k in ROOT_ATTRS if k not in attrs]
     if missing:

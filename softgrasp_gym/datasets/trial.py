@@ -8,10 +8,11 @@ import gymnasium as gym
 import numpy as np
 
 from softgrasp_gym.controllers.scripted import ScriptedGrasp, ScriptedGraspConfig
-from softgrasp_gym.datasets.protocols import PULL_STIFFNESS, TRIAL_ENV, TrialSpec, trial_duration
+from softgrasp_gym.datasets.protocols import DEFAULT_PHYSICS, PULL_STIFFNESS, TRIAL_ENVS, TrialSpec, trial_duration
 from softgrasp_gym.sim import PhysicsError
 from softgrasp_gym.physics.labels import CLASSES_3, PHASES, TrialLabels, per_sample_labels
 from softgrasp_gym.physics.scenarios import ScenarioSpec
+from softgrasp_gym.physics.versions import PhysicsSpec
 
 
 @dataclasses.dataclass
@@ -40,8 +41,9 @@ class TrialRecord:
     meta: dict
 
 
-def make_trial_env(spec: TrialSpec) -> gym.Env:
-    """The GraspLift-v1 env configured for a trial (unwrapped: the trial ignores termination)."""
+def make_trial_env(spec: TrialSpec, physics: str | PhysicsSpec = DEFAULT_PHYSICS) -> gym.Env:
+    """The GraspLift env of ``physics`` (a version name, or a :class:`PhysicsSpec` to try one
+    out) configured for a trial (unwrapped: the trial ignores termination)."""
     scenario_spec = ScenarioSpec(
         pull_angles=spec.pull_angles,
         **({"weak_effort": spec.weak_effort} if spec.weak_effort is not None else {}),
@@ -50,7 +52,8 @@ def make_trial_env(spec: TrialSpec) -> gym.Env:
         **({"pull_delay": spec.pull_delay} if spec.pull_delay is not None else {}),
     )
     env = gym.make(
-        TRIAL_ENV,
+        TRIAL_ENVS[physics if isinstance(physics, str) else DEFAULT_PHYSICS],
+        physics=physics,
         hand=spec.hand,
         imu_layout=spec.imu_layout,
         objects=spec.object,
@@ -69,13 +72,15 @@ def scripted_controller(grasp: str, lift_speed: float, control_dt: float) -> Scr
     return ScriptedGrasp(grasp, control_dt, ScriptedGraspConfig(lift_speed=lift_speed))
 
 
-def run_trial(spec: TrialSpec, duration: float | None = None) -> TrialRecord:
-    """Run the scripted grasp for ``duration`` seconds (default: the protocol's) and record it.
+def run_trial(spec: TrialSpec, duration: float | None = None,
+              physics: str | PhysicsSpec = DEFAULT_PHYSICS) -> TrialRecord:  # fmt: skip
+    """Run the scripted grasp on ``physics`` for ``duration`` seconds (default: the
+    protocol's) and record it.
 
     Raises:
         PhysicsError: if the simulation diverged; the caller decides what to do.
     """
-    env = make_trial_env(spec)
+    env = make_trial_env(spec, physics)
     obs, info = env.reset(seed=spec.env_seed)
     sim = env.sim
     policy = scripted_controller(spec.grasp, spec.lift_speed, env.control_dt)

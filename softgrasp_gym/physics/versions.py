@@ -10,6 +10,7 @@ used as given; a hand given by name takes the version's parameters for it.
 |---|---|
 | ``v0`` | the first release: 7 substeps (2.04 ms), ``impratio`` 200, 20 noslip iterations, Coulomb friction, a fully backdrivable synergy motor |
 | ``v1`` | failures that develop: the SoftHand's drive resists being backdriven (:attr:`SoftHandSpec.backdrive_damping`), the pads' friction rises with sliding speed (:mod:`softgrasp_gym.physics.friction`), and cheaper contacts (see :data:`V1_SCENE`) |
+| ``v2`` | v1 with compliant pads: contacts a third as stiff (see :data:`V2_SCENE`), so that a grasp that loses its hold lets go over a second instead of popping the object out |
 """
 
 from __future__ import annotations
@@ -62,11 +63,28 @@ class PhysicsSpec:
 #: object caught by the fingers gained tens of m/s in one substep (the "ejections").
 V1_SCENE = SceneSpec(n_substeps=4, impratio=1000.0, noslip_iterations=0, integrator="implicit")
 
+#: v2's simulation settings (measured in the README's "Physics v2"): v1's with a contact time
+#: constant of 35 ms instead of 20 ms, a third of the contact stiffness (MuJoCo's reference
+#: acceleration is about ``-(2 / tc) v - (1 / tc^2) r`` at unit damping ratio): compliant pads,
+#: which a held object sinks about 3 times deeper into (median 2.7-3.7 mm instead of 0.9-1.3),
+#: so that a grasp loses its hold over millimetres of travel. A sphere's top grasp then lets go
+#: over seconds instead of popping out (onset to drop 1.54 s instead of 0.19 s, median over
+#: the failures of 48 development trials). A 30 ms time constant let a stable top grasp creep
+#: 1.03 mm in 5 s (35 ms: at most 0.58 mm); softening through the damping ratio instead (2 at
+#: 20 ms) crept 1.5 mm; a solver tolerance of 1e-6 instead of 1e-8 crept 1.5-5.8 mm.
+V2_SCENE = dataclasses.replace(V1_SCENE, contact_timeconst=0.035)
+
 PHYSICS: dict[str, PhysicsSpec] = {
     "v0": PhysicsSpec("v0"),
     "v1": PhysicsSpec(
         "v1",
         scene=V1_SCENE,
+        hands=(("softhand", SoftHandSpec(backdrive_damping=1000.0)),),
+        friction=FrictionSpec(),
+    ),
+    "v2": PhysicsSpec(
+        "v2",
+        scene=V2_SCENE,
         hands=(("softhand", SoftHandSpec(backdrive_damping=1000.0)),),
         friction=FrictionSpec(),
     ),
