@@ -8,7 +8,7 @@ busy machine the wall-clock rate understates it) and the time 1800 trials (Avert
 campaign) would take at that rate with the same number of workers, and with more workers
 assuming linear scaling. Retries of diverging trials are included, as in real use.
 
-    python benchmarks/dataset_throughput.py [--n 40] [--workers 2] [--protocol averta2021]
+    python benchmarks/dataset_throughput.py [--n 40] [--workers 2] [--protocol averta2021] [--physics v1]
     python benchmarks/dataset_throughput.py --full      # the real thing: 1800 trials
 """
 
@@ -22,6 +22,7 @@ import tempfile
 import time
 
 from softgrasp_gym.datasets.generate import generate
+from softgrasp_gym.datasets.protocols import DEFAULT_PHYSICS, TRIAL_ENVS
 
 TARGET_TRIALS = 1800
 TARGET_S = 600.0  # 10 minutes
@@ -34,16 +35,19 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--protocol", default="averta2021")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--physics", default=DEFAULT_PHYSICS, choices=sorted(TRIAL_ENVS))
     parser.add_argument("--keep", type=pathlib.Path, default=None, help="keep the generated file at this path")
     args = parser.parse_args()
     n = TARGET_TRIALS if args.full else args.n
     cpus = os.cpu_count()
-    print(f"{args.protocol}: {n} trials, root seed {args.seed}, {args.workers} workers, {cpus} CPUs")
+    print(f"{args.protocol} on physics {args.physics}: {n} trials, root seed {args.seed}, {args.workers} workers, "
+          f"{cpus} CPUs")  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         out = args.keep or pathlib.Path(tmp) / "bench.h5"
         start = time.perf_counter()
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        report = generate(args.protocol, n, args.seed, "softhand", out, workers=args.workers, overwrite=True)
+        report = generate(args.protocol, n, args.seed, "softhand", out, workers=args.workers, overwrite=True,
+                          physics=args.physics)  # fmt: skip
         wall = time.perf_counter() - start
         after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the reaped worker processes
         worker_cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)

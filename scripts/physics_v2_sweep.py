@@ -66,10 +66,16 @@ def physics_of(name: str) -> PhysicsSpec:
     )
 
 
+_PATCHED: list[dict] = []  # the patches this process applied (a worker runs one variant)
+
+
 def _patch_builder(patches: dict) -> None:
-    """Apply settings ``SceneSpec`` has no field for to every scene this process builds."""
-    if not patches:
+    """Apply settings ``SceneSpec`` has no field for to every scene this process builds (once)."""
+    if not patches or patches in _PATCHED:
         return
+    if _PATCHED:
+        raise RuntimeError(f"this process already builds scenes with {_PATCHED[0]}; run one variant per process")
+    _PATCHED.append(patches)
     from softgrasp_gym.models import objects, scene
 
     if "rolling_friction" in patches:

@@ -29,6 +29,10 @@ PRETRAINED: dict[str, str] = {
     "softhand-averta17-v1-gru1": "SoftHand, averta17 glove, physics v1: Averta 2021 GRU, delta 1 s, success/central/lateral",
     "softhand-averta17-v1-gru2": "SoftHand, averta17 glove, physics v1: Averta 2021 GRU, delta 2 s, success/central/lateral",
     "softhand-averta17-v1-gru3": "SoftHand, averta17 glove, physics v1: Averta 2021 GRU, delta 3 s, success/central/lateral",
+    # physics v2 (GraspLift-v2, dataset schema 4): trained on the v2 averta2021 file (1440 trials, root seed 31)
+    "softhand-averta17-v2-gru1": "SoftHand, averta17 glove, physics v2: Averta 2021 GRU, delta 1 s, success/central/lateral",
+    "softhand-averta17-v2-gru2": "SoftHand, averta17 glove, physics v2: Averta 2021 GRU, delta 2 s, success/central/lateral",
+    "softhand-averta17-v2-gru3": "SoftHand, averta17 glove, physics v2: Averta 2021 GRU, delta 3 s, success/central/lateral",
     # physics v1: Arapi 2020's classifier for paper 1's three columns (200 training trials per hand)
     "softhand-arapi16-v1-classifier": "SoftHand, arapi16 glove, physics v1: Arapi 2020 whole-trial success/failure classifier",
     "rbo-arapi16-v1-classifier": "RBO hand, arapi16 glove, physics v1: Arapi 2020 whole-trial success/failure classifier",
@@ -36,6 +40,10 @@ PRETRAINED: dict[str, str] = {
     "softhand-arapi16-v1-predictor": "SoftHand, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor (CNN + LSTM)",
     "rbo-arapi16-v1-predictor": "RBO hand, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor (CNN + LSTM)",
     "mixed-arapi16-v1-predictor": "SoftHand and RBO hand merged, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor",
+    # physics v2: Arapi 2020's classifier for paper 1's three columns (200 training trials per hand)
+    "softhand-arapi16-v2-classifier": "SoftHand, arapi16 glove, physics v2: Arapi 2020 whole-trial success/failure classifier",
+    "rbo-arapi16-v2-classifier": "RBO hand, arapi16 glove, physics v2: Arapi 2020 whole-trial success/failure classifier",
+    "mixed-arapi16-v2-classifier": "SoftHand and RBO hand merged, arapi16 glove, physics v2: Arapi 2020 whole-trial classifier",
 }
 
 #: name -> sha256 of its shipped ``model.safetensors`` (update with the weights, never from the files).
@@ -48,12 +56,18 @@ PRETRAINED_SHA256: dict[str, str] = {
     "softhand-averta17-v1-gru1": "c0dd7455d5228ee41a0d00a49b4e1e55f9b333d0a40c808ea892af0b812725f9",
     "softhand-averta17-v1-gru2": "cb58f4b55288f674deb7e614e243ad5657c3bfa89cd7be0f6a41510b63a8afc8",
     "softhand-averta17-v1-gru3": "d4ae1a82ed35695fa7d15c0dffc73b4bd20416662841926df27661e0a77c3190",
+    "softhand-averta17-v2-gru1": "a59ce417f69feb63154efa921ab6997be19eb0b82d146de8f245ee0850b9346e",
+    "softhand-averta17-v2-gru2": "b25e2ed45d9feb6f0286667be351df4b6bd6a5175f1c611ae1e83e1878069833",
+    "softhand-averta17-v2-gru3": "5f79baf459072e1796ad88a3af68b420840852ff7ae17e96723b810b75d7d1be",
     "softhand-arapi16-v1-classifier": "89656da723a775f463591ec23a91ae6592a62a2ef7daf66fb30e9f79b54ea654",
     "rbo-arapi16-v1-classifier": "968f881d12f8acea767a750aea6695fdb77cd485aa8bbe29f81c2957738d2ac9",
     "mixed-arapi16-v1-classifier": "0c1d9b87cc8837ce94c9189c1ce61cf4e89b82cf631e3c0db7799a3222be1771",
     "softhand-arapi16-v1-predictor": "5810537cf44f6d6bd11700c1fd7175c42be4902d4ed66e1118da5ac036f6f0e4",
     "rbo-arapi16-v1-predictor": "f5cfe88e0ac7ad3a8fdabbf1fd8f1b1b4e1ba96ff902e96ebe5d79c8e79bcf1a",
     "mixed-arapi16-v1-predictor": "62951c42cc7c15924fc48648d7d86ddb2128e417387336a33579b3b2d4e2eb7a",
+    "softhand-arapi16-v2-classifier": "3320597a6286a9cc4f1f53ee94959196ba768238ebf7834d17436767c9edadeb",
+    "rbo-arapi16-v2-classifier": "42ae968d22a0aa9748a36f0dd540283ca2ed40406e010147f5743432fc91e864",
+    "mixed-arapi16-v2-classifier": "10da3a73f8808d979af05d079b3ec62c53f7477b17644f35fd43dea3bd07b4fb",
 }
 
 

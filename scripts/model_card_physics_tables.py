@@ -1,12 +1,14 @@
-"""Print the model card's physics v1 GRU tables, with 95 % Wilson intervals, from the committed
-evaluations (docs/predictors/v1/softhand-averta17-v1-gruD/, written by PHYSICS=v1 scripts/averta_predictors.sh),
-beside the v0 GRUs' (docs/predictors/softhand-averta17-gruD/) and the paper's figures.
+"""Print the model card's GRU tables of one physics version, with 95 % Wilson intervals, from
+the committed evaluations (docs/predictors/VERSION/softhand-averta17-VERSION-gruD/, written by
+PHYSICS=VERSION scripts/averta_predictors.sh), beside the previous version's GRUs' and the
+paper's figures.
 
-Run from the repository root: python scripts/model_card_v1_tables.py
+Run from the repository root: python scripts/model_card_physics_tables.py --physics v2
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import pathlib
 
@@ -14,6 +16,12 @@ from softgrasp_gym.datasets.checks import wilson
 
 EVAL = pathlib.Path("docs/predictors")
 PAPER = {1: 87.0, 2: 84.0, 3: 76.0}
+#: version -> (its test file, the version it is compared with, that version's evaluation dir
+#: and its test segments)
+VERSIONS = {
+    "v1": ("360 trials, root seed 12", "v0", EVAL / "softhand-averta17-gru{d}", "103 segments"),
+    "v2": ("360 trials, root seed 32", "v1", EVAL / "v1" / "softhand-averta17-v1-gru{d}", "353-360 segments"),
+}
 
 
 def _load(path: pathlib.Path) -> dict:
@@ -34,18 +42,23 @@ def _s(v: float | None) -> str:
 
 
 def main() -> None:
-    v1 = {d: _load(EVAL / "v1" / f"softhand-averta17-v1-gru{d}") for d in (1, 2, 3)}
-    v0 = {d: _load(EVAL / f"softhand-averta17-gru{d}") for d in (1, 2, 3)}
-    row = lambda label, fn: print(f"| {label} | " + " | ".join(fn(v1[d], d) for d in (1, 2, 3)) + " |")  # noqa: E731
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--physics", default="v2", choices=sorted(VERSIONS))
+    version = parser.parse_args().physics
+    test, old, old_dir, old_segments = VERSIONS[version]
+    new = {d: _load(EVAL / version / f"softhand-averta17-{version}-gru{d}") for d in (1, 2, 3)}
+    before = {d: _load(pathlib.Path(str(old_dir).format(d=d))) for d in (1, 2, 3)}
+    row = lambda label, fn: print(f"| {label} | " + " | ".join(fn(new[d], d) for d in (1, 2, 3)) + " |")  # noqa: E731
 
-    print("| averta17 GRU, physics v1 (test: 360 trials, root seed 12) | Delta 1 s | Delta 2 s | Delta 3 s |")
+    print(f"| averta17 GRU, physics {version} (test: {test}) | Delta 1 s | Delta 2 s | Delta 3 s |")
     print("|---|---|---|---|")
     row("test segments (lead)", lambda r, d: str(r["n_items"]))
     row("3-class test accuracy, 95 % interval", lambda r, d: _ci(r["sequence"]["accuracy_pct"], r["n_items"]))
-    row("... v0 GRU on its v0 test file (103 segments)", lambda r, d: f"{v0[d]['sequence']['accuracy_pct']:.1f}%")
+    row(f"... {old} GRU on its {old} test file ({old_segments})",
+        lambda r, d: f"{before[d]['sequence']['accuracy_pct']:.1f}%")  # fmt: skip
     row("... paper (Averta 2021)", lambda r, d: f"{PAPER[d]:.0f}%")
     row("majority-class rate", lambda r, d: _ci(100.0 * max(map(sum, r["sequence"]["confusion"])) / r["n_items"], r["n_items"]))
-    for i, name in enumerate(v1[1]["classes"]):
+    for i, name in enumerate(new[1]["classes"]):
         row(f"... {name} row correct", lambda r, d, i=i: _ci(
             r["sequence"]["per_class_accuracy_pct"][name], sum(r["sequence"]["confusion"][i])))
     row("confusion (rows true success / central / lateral)", lambda r, d: str(r["sequence"]["confusion"]))
@@ -55,7 +68,7 @@ def main() -> None:
     row("online: ... with the right class", lambda r, d: _ci(o(r)["failures_triggered_right_class_pct"], o(r)["n_failures"]))
     row("online: mean (median) trigger lead", lambda r, d: f"{_s(o(r)['mean_trigger_lead_s'])} ({_s(o(r)['median_trigger_lead_s'])})")
     row("online: false triggers on successes (target <= 10 %)", lambda r, d: _ci(o(r)["successes_false_trigger_pct"], o(r)["n_successes"]))
-    row("... v0 GRU (v0 test file)", lambda r, d: f"{v0[d]['online']['successes_false_trigger_pct']:.1f}%")
+    row(f"... {old} GRU ({old} test file)", lambda r, d: f"{before[d]['online']['successes_false_trigger_pct']:.1f}%")
     row("online: phase of the successes' false triggers", lambda r, d: ", ".join(
         f"{k} {v}" for k, v in sorted(o(r)["successes_false_trigger_phase"].items())) or "none")
     row("online trial accuracy (paper about 78 %)", lambda r, d: _ci(o(r)["online_trial_accuracy_pct"], o(r)["n_trials"]))
@@ -63,9 +76,9 @@ def main() -> None:
     print("| online trigger rule (same 5 Hz decisions) | Delta | false triggers on successes | failures triggered "
           "before the drop | ... right class | mean lead | online trial accuracy |")
     print("|---|---|---|---|---|---|---|")
-    for name in v1[1]["online"]["trigger_rules"]:
+    for name in new[1]["online"]["trigger_rules"]:
         for d in (1, 2, 3):
-            r = v1[d]["online"]["trigger_rules"][name]
+            r = new[d]["online"]["trigger_rules"][name]
             print(f"| {name} | {d} s | {_ci(r['successes_false_trigger_pct'], r['n_successes'])} "
                   f"| {_ci(r['failures_triggered_before_drop_pct'], r['n_failures'])} "
                   f"| {_ci(r['failures_triggered_right_class_pct'], r['n_failures'])} | {_s(r['mean_trigger_lead_s'])} "
