@@ -381,6 +381,8 @@ def test_corrupt_compressed_data_raises_value_error(tmp_path):
         (lambda f: f.attrs.__setitem__("schema_version", 99), "schema_version 99 is not supported"),
         (lambda f: f.attrs.__delitem__("schema_version"), "missing root attribute 'schema_version'"),
         (lambda f: f.attrs.__delitem__("protocol"), r"missing root attribute\(s\) \['protocol'\]"),
+        (lambda f: f.attrs.__setitem__("physics", "v2"), r"physics 'v2', a schema 3 file is made on \('v1',\)"),
+        (lambda f: f.attrs.__setitem__("physics", "v9"), r"physics 'v9', a schema 3 file is made on"),
         (lambda f: f.__delitem__("trials/00001/closure"), "trials/00001: missing dataset 'closure'"),
         (lambda f: f["trials/00003"].attrs.__delitem__("class3"), "trials/00003: missing attribute 'class3'"),
         (lambda f: f.__delitem__("trials/00002"), r"trials \[2\] missing"),

@@ -52,6 +52,7 @@ def test_export_loads_with_minari_and_keeps_every_number(root, capsys):
     assert exported.storage.metadata["softgrasp"]["protocol"] == "arapi2020"
     env = exported.recover_environment()
     assert set(exported.observation_space.spaces) <= set(env.observation_space.spaces)
+    assert env.spec.id == "softgrasp/GraspLift-v1"  # the env the sample's trials ran on (physics v1)
     env.close()
 
 

@@ -3,7 +3,7 @@
 Needs the ``datasets`` extra (``minari[hdf5]``). One Minari episode per stored trial, in
 trial order (skipped trials have none):
 
-- ``observations``: a ``Dict`` with the keys and bounds of the GraspLift-v0 observation at
+- ``observations``: a ``Dict`` with the keys and bounds of the GraspLift observation at
   ``imu_window=1``: ``imu`` ``(1, n_imu, 6)`` (the glove as recorded, noise included),
   ``closure`` ``(1,)``, ``wrist_pos`` ``(3,)`` and ``wrist_quat`` ``(4,)`` (wxyz). The
   env's ``effort`` is not recorded in the files.
@@ -39,12 +39,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from softgrasp_gym.datasets.protocols import TRIAL_ENVS
 from softgrasp_gym.datasets.storage import Dataset, encode_meta, load_dataset
 from softgrasp_gym.datasets.trial import scripted_controller
 from softgrasp_gym.io import atomic_directory, check_writable
 from softgrasp_gym.physics.labels import PHASES
 
-ENV_ID = "softgrasp/GraspLift-v0"
 OBSERVATION_KEYS = ("imu", "closure", "wrist_pos", "wrist_quat")
 
 
@@ -100,14 +100,15 @@ def export_minari(data: str | os.PathLike | Dataset, dataset_id: str,
     from minari.dataset.minari_storage import MinariStorage
 
     attrs = dataset.attrs
-    env = gym.make(ENV_ID, hand=attrs["hand"], imu_layout=attrs["imu_layout"], imu_window=1)
+    env_id = TRIAL_ENVS[attrs["physics"]]  # the env the trials ran on: recover_environment() gives it
+    env = gym.make(env_id, hand=attrs["hand"], imu_layout=attrs["imu_layout"], imu_window=1)
     try:
         observation_space = gym.spaces.Dict({k: env.observation_space[k] for k in OBSERVATION_KEYS})
         action_space, dt = env.action_space, env.unwrapped.dt
     finally:
         env.close()
     env_spec = dataclasses.replace(
-        gym.spec(ENV_ID), max_episode_steps=None,
+        gym.spec(env_id), max_episode_steps=None,
         kwargs={"hand": attrs["hand"], "imu_layout": attrs["imu_layout"], "imu_window": 1},
     )  # fmt: skip
     with atomic_directory(out) as tmp:
@@ -169,4 +170,4 @@ def _metadata(dataset: Dataset, dataset_id: str) -> dict[str, Any]:
     }
 
 
-__all__ = ["ENV_ID", "OBSERVATION_KEYS", "check_dataset_id", "export_minari", "minari_root"]
+__all__ = ["OBSERVATION_KEYS", "check_dataset_id", "export_minari", "minari_root"]

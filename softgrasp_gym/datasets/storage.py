@@ -63,6 +63,8 @@ from softgrasp_gym.io import atomic_path
 SCHEMA_VERSION = 4
 #: schema versions the reader accepts: 3 (physics v1) has schema 4's layout
 READABLE_SCHEMAS = (3, 4)
+#: the physics versions a file of each schema can be made on
+SCHEMA_PHYSICS = {3: ("v1",), 4: ("v1", "v2")}
 #: HDF5 format bounds: 1.10 features (compact chunk indexes: ~20 kB less per trial)
 LIBVER = ("v110", "latest")
 SAMPLE_RATE = 70.0
@@ -433,6 +435,9 @@ def _read_dataset(f: h5py.File, path: pathlib.Path) -> Dataset:
     missing = [k for k in ROOT_ATTRS if k not in attrs]
     if missing:
         raise ValueError(f"{path}: missing root attribute(s) {missing}")
+    physics = SCHEMA_PHYSICS[attrs["schema_version"]]
+    if attrs["physics"] not in physics:
+        raise ValueError(f"{path}: physics {attrs['physics']!r}, a schema {attrs['schema_version']} file is made on {physics}")
     if attrs["channels"] != CHANNELS:
         raise ValueError(f"{path}: channels {attrs['channels']!r}, expected {CHANNELS!r}")
     try:
