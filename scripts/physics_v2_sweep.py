@@ -5,8 +5,9 @@ For each variant of physics v1 (``VARIANTS``), on a development root seed (defau
 dataset's): the averta2021 trials of the SoftHand (the dataset code path, 11 s each), all of
 them or one (object, grasp) cell, reporting the class counts and the onset -> drop median per
 cell over the failures with a drop; and, with ``--creep``, the creep test of
-``tests/test_physics.py`` (200 g rough cylinder, seeds 0-9, the largest displacement in the
-palm frame over 5 s after a 1 s settling; bound 1 mm).
+``tests/test_physics.py`` (:func:`softgrasp_gym.physics.creep.scripted_run`: 200 g rough
+cylinder, seeds 0-9, the largest displacement in the palm frame over 5 s after a 1 s
+settling; bound 1 mm).
 
 Variants change the scene's ``SceneSpec`` fields or, for settings it has no field for (the
 contact damping ratio, an explicit stiffness and damping, the solver tolerance, the objects'
@@ -25,16 +26,12 @@ import dataclasses
 import math
 import statistics
 
-import gymnasium as gym
-import numpy as np
-
 import softgrasp_gym  # noqa: F401  (registers the tasks)
-from softgrasp_gym.controllers import ScriptedGrasp
 from softgrasp_gym.datasets.protocols import trial_spec
 from softgrasp_gym.datasets.trial import run_trial
+from softgrasp_gym.physics.creep import scripted_run
 from softgrasp_gym.physics.versions import PHYSICS, PhysicsSpec
 from softgrasp_gym.sim import PhysicsError
-from softgrasp_gym.tasks.grasp_lift import LIFT_TARGET
 
 #: name -> (SceneSpec fields, builder patches, FrictionSpec fields)
 VARIANTS: dict[str, tuple[dict, dict, dict]] = {
@@ -110,30 +107,8 @@ def _trial(args: tuple[str, int, int]) -> dict:
 def _creep(args: tuple[str, str, int]) -> float | None:
     """The creep test's figure (mm) for one grasp and seed; None if the grasp did not hold."""
     name, grasp, seed = args
-    env = gym.make("softgrasp/GraspLift-v1", objects="cylinder_rough", grasp=grasp, imu_noise=False,
-                   mass_range=(0.2, 0.2), max_episode_steps=1500, physics=physics_of(name))  # fmt: skip
-    obs, info = env.reset(seed=seed)
-    raw = env.unwrapped
-    policy = ScriptedGrasp(grasp, raw.control_dt)
-    held, reference, creep, steps = None, None, [], 0
-    while True:
-        if held is None:
-            obs, _, terminated, truncated, info = env.step(policy(obs))
-        else:
-            obs, _, _, _, info = raw.step(policy(obs))
-        steps += 1
-        if policy.phase == "holding" and (reference is not None or info["lift_height"] > 0.5 * LIFT_TARGET):
-            reference = raw.sim.object_in_palm() if reference is None else reference
-            creep.append(raw.sim.object_in_palm())
-        if held is None and (terminated or truncated or steps >= 700):
-            held = bool(info["is_success"])
-        if held is not None and (reference is None or len(creep) > 70 + 350):
-            break
-    env.close()
-    if not held or len(creep) <= 420:
-        return None
-    settled = np.asarray(creep[70:])
-    return 1000.0 * float(np.linalg.norm(settled - settled[0], axis=1).max())
+    run = scripted_run("cylinder_rough", grasp, 0.2, seed, physics=physics_of(name))
+    return run["creep_mm"] if run["success"] else None
 
 
 def main() -> None:

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
-from softgrasp_gym.agents import ScriptedGrasp, grasp_for
+from softgrasp_gym.agents import grasp_for
+from softgrasp_gym.physics import creep
 from softgrasp_gym.tasks.grasp_lift import LIFT_TARGET
 from softgrasp_gym.models.hands import HANDS
 from softgrasp_gym.models.scene import IMU_RATE_HZ, SceneSpec, build_scene
@@ -400,50 +401,10 @@ def test_effort_is_higher_when_a_finger_is_blocked(hand, command):
 
 
 # -- 3. Grasp sanity with the scripted controller -----------------------------------------
-CREEP_STEPS = 350  # 5 s at 70 Hz
-SETTLE_STEPS = 70  # the grasp settles from the lift's deceleration for 1 s before creep counts
-
-
 @functools.lru_cache(maxsize=None)
 def scripted_run(obj: str, grasp: str, mass: float, seed: int, effort: float | None = None, version: str = "v0") -> dict:
-    """One scripted episode of GraspLift-``version`` through gym.make (termination as the task
-    decides), then, if the hand reached its holding phase with the object lifted, the
-    unwrapped env keeps stepping (ignoring termination) until 1 + 5 s after the holding phase
-    began, to measure the creep over the 5 s that follow a 1 s settling."""
-    env = gym.make(
-        f"softgrasp/GraspLift-{version}", objects=obj, grasp=grasp, imu_noise=False, mass_range=(mass, mass),
-        max_episode_steps=1500,
-    )
-    obs, info = env.reset(seed=seed)
-    raw = env.unwrapped
-    if effort is not None:
-        raw.sim.set_effort_limit(effort)
-    policy = ScriptedGrasp(grasp, raw.control_dt)
-    out, max_lift, steps = None, 0.0, 0
-    reference, creep = None, []
-    while True:
-        if out is None:
-            obs, _, terminated, truncated, info = env.step(policy(obs))
-        else:
-            obs, _, _, _, info = raw.step(policy(obs))
-        steps += 1
-        max_lift = max(max_lift, info["lift_height"])
-        if policy.phase == "holding" and (reference is not None or info["lift_height"] > 0.5 * LIFT_TARGET):
-            here = raw.sim.object_in_palm()
-            reference = here if reference is None else reference
-            creep.append(here)
-        if out is None and (terminated or truncated or steps >= 700):
-            out = dict(success=bool(info["is_success"]), steps=steps, lift=info["lift_height"])
-        if out is not None and (reference is None or len(creep) > SETTLE_STEPS + CREEP_STEPS):
-            break
-    env.close()
-    out["max_lift"] = max_lift
-    if len(creep) > SETTLE_STEPS + CREEP_STEPS:
-        settled = np.asarray(creep[SETTLE_STEPS:])
-        out["creep_mm"] = 1000.0 * float(np.linalg.norm(settled - settled[0], axis=1).max())
-    else:
-        out["creep_mm"] = None
-    return out
+    """:func:`softgrasp_gym.physics.creep.scripted_run` on GraspLift-``version``, cached."""
+    return creep.scripted_run(obj, grasp, mass, seed, effort, physics=version)
 
 
 SEEDS = range(10)
