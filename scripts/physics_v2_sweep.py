@@ -5,7 +5,7 @@ For each variant of physics v1 (``VARIANTS``), on a development root seed (defau
 dataset's): the averta2021 trials of the SoftHand (the dataset code path, 11 s each), all of
 them or one (object, grasp) cell, reporting the class counts and the onset -> drop median per
 cell over the failures with a drop; and, with ``--creep``, the creep test of
-``tests/test_physics.py`` (:func:`softgrasp_gym.physics.creep.scripted_run`: 200 g rough
+``tests/test_physics.py`` (:func:`softgrasp_gym.testing.scripted_grasp_run`: 200 g rough
 cylinder, seeds 0-9, the largest displacement in the palm frame over 5 s after a 1 s
 settling; bound 1 mm).
 
@@ -29,7 +29,7 @@ import statistics
 import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.datasets.protocols import trial_spec
 from softgrasp_gym.datasets.trial import run_trial
-from softgrasp_gym.physics.creep import scripted_run
+from softgrasp_gym.testing import scripted_grasp_run
 from softgrasp_gym.physics.versions import PHYSICS, PhysicsSpec
 from softgrasp_gym.sim import PhysicsError
 
@@ -107,7 +107,7 @@ def _trial(args: tuple[str, int, int]) -> dict:
 def _creep(args: tuple[str, str, int]) -> float | None:
     """The creep test's figure (mm) for one grasp and seed; None if the grasp did not hold."""
     name, grasp, seed = args
-    run = scripted_run("cylinder_rough", grasp, 0.2, seed, physics=physics_of(name))
+    run = scripted_grasp_run("cylinder_rough", grasp, 0.2, seed, physics=physics_of(name))
     return run["creep_mm"] if run["success"] else None
 
 

@@ -17,7 +17,7 @@ import pytest
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.agents import grasp_for
-from softgrasp_gym.physics import creep
+from softgrasp_gym.testing import scripted_grasp_run
 from softgrasp_gym.tasks.grasp_lift import LIFT_TARGET
 from softgrasp_gym.models.hands import HANDS
 from softgrasp_gym.models.scene import IMU_RATE_HZ, SceneSpec, build_scene
@@ -403,8 +403,8 @@ def test_effort_is_higher_when_a_finger_is_blocked(hand, command):
 # -- 3. Grasp sanity with the scripted controller -----------------------------------------
 @functools.lru_cache(maxsize=None)
 def scripted_run(obj: str, grasp: str, mass: float, seed: int, effort: float | None = None, version: str = "v0") -> dict:
-    """:func:`softgrasp_gym.physics.creep.scripted_run` on GraspLift-``version``, cached."""
-    return creep.scripted_run(obj, grasp, mass, seed, effort, physics=version)
+    """:func:`softgrasp_gym.testing.scripted_grasp_run` on GraspLift-``version``, cached."""
+    return scripted_grasp_run(obj, grasp, mass, seed, effort, physics=version)
 
 
 SEEDS = range(10)
