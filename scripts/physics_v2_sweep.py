@@ -27,7 +27,7 @@ import math
 import statistics
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
-from softgrasp_gym.datasets.protocols import trial_spec
+from softgrasp_gym.datasets.protocols import AVERTA_GRASPS, trial_spec
 from softgrasp_gym.datasets.trial import run_trial
 from softgrasp_gym.testing import scripted_grasp_run
 from softgrasp_gym.physics.versions import PHYSICS, PhysicsSpec
@@ -120,6 +120,11 @@ def main() -> None:
     parser.add_argument("--creep", action="store_true", help="also run the creep test's 20 grasps")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
+    cells = sorted(f"{obj}:{grasp}" for grasp, entries in AVERTA_GRASPS.items() for obj, _ in entries)
+    if args.cell is not None and args.cell not in cells:
+        parser.error(f"--cell: unknown cell {args.cell!r}; the averta2021 cells are {cells}")
+    if args.n < 1:
+        parser.error(f"--n: must be a positive number of trials, got {args.n}")
     indices, i = [], 0
     while len(indices) < args.n:
         spec = trial_spec("averta2021", i, args.seed, "softhand")

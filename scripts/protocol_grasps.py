@@ -18,6 +18,7 @@ import gymnasium as gym
 import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.controllers import ScriptedGrasp
 from softgrasp_gym.models.objects import OBJECT_GROUPS
+from softgrasp_gym.physics.versions import PHYSICS
 from softgrasp_gym.testing import hand_layouts
 
 OBJECTS = OBJECT_GROUPS["eigen"] + OBJECT_GROUPS["handles"]
@@ -46,6 +47,11 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     versions = args.physics.split(",")
+    unknown = [v for v in versions if v not in PHYSICS]
+    if unknown:
+        parser.error(f"--physics: unknown version(s) {unknown}; expected from {sorted(PHYSICS)}")
+    if args.seeds < 1:
+        parser.error(f"--seeds: must be a positive number of seeds, got {args.seeds}")
     cells = [(v, h, o, g) for o in OBJECTS for v in versions for h in HANDS for g in GRASPS]
     jobs = [(*cell, seed) for cell in cells for seed in range(args.seeds)]
     with concurrent.futures.ProcessPoolExecutor(args.workers) as pool:

@@ -38,9 +38,9 @@ import mujoco
 import numpy as np
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
+from softgrasp_gym.controllers.scripted import ScriptedGrasp
 from softgrasp_gym.envs import task_ids
 from softgrasp_gym.models.arms import ARMS
-from softgrasp_gym.controllers.scripted import ScriptedGrasp
 from softgrasp_gym.models.hands import HANDS, make_hand
 from softgrasp_gym.physics.versions import PhysicsSpec
 from softgrasp_gym.tasks.grasp_lift import LIFT_TARGET
@@ -337,7 +337,7 @@ SETTLE_STEPS = 70  # the grasp settles from the lift's deceleration for 1 s befo
 
 
 def scripted_grasp_run(obj: str, grasp: str, mass: float, seed: int, effort: float | None = None,
-                 physics: str | PhysicsSpec = "v0") -> dict:  # fmt: skip
+                       physics: str | PhysicsSpec = "v0") -> dict:  # fmt: skip
     """One scripted episode of GraspLift on ``physics`` (a version name runs its registered
     id, a :class:`PhysicsSpec` runs on GraspLift-v1's) through gym.make, termination as the
     task decides; then, if the hand reached its holding phase with the object lifted, the
