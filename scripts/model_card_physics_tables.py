@@ -17,10 +17,10 @@ from softgrasp_gym.datasets.checks import wilson
 EVAL = pathlib.Path("docs/predictors")
 PAPER = {1: 87.0, 2: 84.0, 3: 76.0}
 #: version -> (its test file, the version it is compared with, that version's evaluation dir
-#: and its test segments)
+#: under EVAL for Delta ``d`` and its test segments)
 VERSIONS = {
-    "v1": ("360 trials, root seed 12", "v0", EVAL / "softhand-averta17-gru{d}", "103 segments"),
-    "v2": ("360 trials, root seed 32", "v1", EVAL / "v1" / "softhand-averta17-v1-gru{d}", "353-360 segments"),
+    "v1": ("360 trials, root seed 12", "v0", "softhand-averta17-gru{d}", "103 segments"),
+    "v2": ("360 trials, root seed 32", "v1", "v1/softhand-averta17-v1-gru{d}", "353-360 segments"),
 }
 
 
@@ -47,7 +47,7 @@ def main() -> None:
     version = parser.parse_args().physics
     test, old, old_dir, old_segments = VERSIONS[version]
     new = {d: _load(EVAL / version / f"softhand-averta17-{version}-gru{d}") for d in (1, 2, 3)}
-    before = {d: _load(pathlib.Path(str(old_dir).format(d=d))) for d in (1, 2, 3)}
+    before = {d: _load(EVAL / old_dir.format(d=d)) for d in (1, 2, 3)}
     row = lambda label, fn: print(f"| {label} | " + " | ".join(fn(new[d], d) for d in (1, 2, 3)) + " |")  # noqa: E731
 
     print(f"| averta17 GRU, physics {version} (test: {test}) | Delta 1 s | Delta 2 s | Delta 3 s |")

@@ -61,10 +61,10 @@ import numpy as np
 from softgrasp_gym.io import atomic_path
 
 SCHEMA_VERSION = 4
-#: schema versions the reader accepts: 3 (physics v1) has schema 4's layout
-READABLE_SCHEMAS = (3, 4)
-#: the physics versions a file of each schema can be made on
+#: the schema versions the reader accepts (3, physics v1 only, has schema 4's layout) and the
+#: physics versions a file of each can be made on
 SCHEMA_PHYSICS = {3: ("v1",), 4: ("v1", "v2")}
+READABLE_SCHEMAS = tuple(SCHEMA_PHYSICS)
 #: HDF5 format bounds: 1.10 features (compact chunk indexes: ~20 kB less per trial)
 LIBVER = ("v110", "latest")
 SAMPLE_RATE = 70.0
