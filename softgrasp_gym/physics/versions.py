@@ -1,7 +1,8 @@
 """Physics versions: the scene settings, hand parameters and contact models an env runs on.
 
-A task's ``physics`` option names one (``"v0"``, ``"v1"``) or is a :class:`PhysicsSpec`. The
-registered envs pin theirs (``GraspLift-v0`` runs ``"v0"``, ``GraspLift-v1`` runs ``"v1"``),
+A task's ``physics`` option names one (``"v0"``, ``"v1"``, ``"v2"``) or is a :class:`PhysicsSpec`.
+The registered envs pin theirs (``GraspLift-v0`` runs ``"v0"``, ``GraspLift-v1`` ``"v1"``,
+``GraspLift-v2`` ``"v2"``),
 so a physics change is a new version, never an edit of an old one. Explicit options win: a
 ``scene=SceneSpec(...)`` or a hand given as a spec instance (``hand=SoftHandSpec(...)``) is
 used as given; a hand given by name takes the version's parameters for it.

@@ -77,6 +77,9 @@ class GraspLift(Task):
             SoftHand's drive resists being backdriven, the pads' friction rises with the
             sliding speed, 4 substeps without a noslip pass, the implicit integrator.
             Failures develop over time instead of letting go at once; same spaces and rewards.
+        v2: physics v2 (``physics="v2"``): v1 with compliant pads, contacts a third as stiff
+            (a 35 ms contact time constant instead of 20 ms); a grasp that loses its hold lets
+            go over a second or more; same spaces and rewards. The datasets' default.
     """
 
     reward_terms = ("reach", "contact", "lift", "hold", "success", "drop", "control")
