@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every SlipHold-v2 leaderboard entry (leaderboards/specs/SlipHold-v2.yml, 200 episodes), in stages:
 #
-#   scripts/sliphold_v2_leaderboard.sh [baselines|winnable|trigger|lead|ppo|predictor|curves|tuned|...]...   (WORKERS=2 in the environment)
+#   scripts/sliphold_v2_leaderboard.sh [baselines|winnable|trigger|lead|ppo|predictor|curves|tuned|sac|...]...   (WORKERS=2 in the environment)
 #
 #   baselines  the fixed grips, the fragile-flag rule and the three privileged reactions, with
 #              their episode records
@@ -16,6 +16,8 @@
 #              100 000 steps, 5 seeds (group ppo-tuned); tuned-predictor the same observing the
 #              v1 GRU, tuned-shaped the same trained on its FailurePredictorReward shaping;
 #              tuned-curves the learning curves of those trained (20 episodes per evaluation)
+#   sac        SAC (agents/hyperparams/sac.yml: the tuned PPO's reward and budget, 100 000 steps), 5 seeds
+#              (group sac); sac-curves its learning curves
 #   constant   the fixed grips constant_grip:0.75 (the best of 0.25 / 0.5 / 0.75 on the sweep's
 #              development episodes) and constant_grip:0.25 (about the tuned learners' effort)
 #   reaction   each tuned seed's grip before and after the disturbance starts (scripts/grip_reaction.py)
@@ -31,6 +33,7 @@ cd "$(dirname "$0")/.."
 LOG=leaderboards/results/SlipHold-v2/COMMAND
 source scripts/provenance.sh
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=1
+TASK=SlipHold-v2
 WORKERS=${WORKERS:-2}
 PREDICTOR=softhand-averta17-v1-gru1
 RUNS=out/v2-runs
@@ -41,21 +44,9 @@ DEV_EPISODES=60
 # the sweep's winner (scripts/sliphold_v2_sweep.sh, docs/leaderboard/sweep/RESULTS.md) at twice its budget
 TUNED=(--hyperparams agents/hyperparams/sweeps/sliphold_v2_effort0-gsde.yml --timesteps 100000)
 TUNED_NAMES=(ppo-tuned ppo-tuned-predictor ppo-tuned-shaped)
-declare -A TUNED_LABELS=([ppo-tuned]="PPO tuned" [ppo-tuned-predictor]="PPO tuned + predictor observation"
-                         [ppo-tuned-shaped]="PPO tuned + predictor reward")
-sg() { timed python -m softgrasp_gym.cli "$@"; }
-board() { sg leaderboard run --task SlipHold-v2 --workers "$WORKERS" --no-progress "$@"; }
-
-train_and_enter() {  # name, group, extra train args...
-  local name=$1 group=$2; shift 2
-  sg train --algo ppo --env softgrasp/SlipHold-v2 --seeds "${SEEDS[@]}" --out "$RUNS/$name" --workers "$WORKERS" \
-    --eval-episodes "$EVAL_EPISODES" --no-progress --resume "$@"
-  for seed in "${SEEDS[@]}"; do
-    local safe="$RUNS/safe/$name-seed$seed"  # our own zip, trusted once; entered in the safe format
-    [ -f "$safe/policy.json" ] || sg export-policy --model "$RUNS/$name/seed-$seed/model.zip" --out "$safe" --trust-pickle
-    board --entry "$name-seed$seed" --group "$group" --policy "$safe"
-  done
-}
+declare -A LABELS=([ppo-tuned]="PPO tuned" [ppo-tuned-predictor]="PPO tuned + predictor observation"
+                   [ppo-tuned-shaped]="PPO tuned + predictor reward" [sac]=SAC)
+source scripts/train_and_enter.sh
 
 stage() {
   case $1 in
@@ -78,13 +69,9 @@ stage() {
                        --predictor-observation "$PREDICTOR" ;;
     tuned-shaped) EVAL_EPISODES=20 train_and_enter ppo-tuned-shaped ppo-tuned+predictor-reward "${TUNED[@]}" \
                     --predictor-reward "$PREDICTOR" ;;
-    tuned-curves)  # the tuned groups trained so far
-      local runs=() labels=()
-      for name in "${TUNED_NAMES[@]}"; do
-        [ -d "$RUNS/$name" ] && runs+=("$RUNS/$name") && labels+=("${TUNED_LABELS[$name]}")
-      done
-      timed python scripts/learning_curves.py --runs "${runs[@]}" --labels "${labels[@]}" \
-        --out docs/leaderboard/SlipHold-v2-learning-tuned.png ;;
+    tuned-curves) plot_curves docs/leaderboard/SlipHold-v2-learning-tuned.png "${TUNED_NAMES[@]}" ;;
+    sac) EVAL_EPISODES=20 ALGO=sac train_and_enter sac sac ;;
+    sac-curves) plot_curves docs/leaderboard/SlipHold-v2-learning-sac.png sac ;;
     constant)  # the best fixed grip of the sweep's development episodes, and the one of the tuned learners' effort
       for grip in 0.75 0.25; do board --entry "constant_grip_$grip" --policy "constant_grip:$grip"; done ;;
     select)  # every tuned seed on the sweep's development episodes: the seed a user would pick, without the spec's
@@ -108,8 +95,8 @@ stage() {
       timed python scripts/grip_reaction.py --policies "${policies[@]}" --episodes 30 --seed 4242 \
         --out docs/leaderboard/SlipHold-v2-reaction.json ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
-            "tuned-predictor, tuned-shaped, tuned-curves, constant, select or reaction" >&2; exit 2 ;;
+            "tuned-predictor, tuned-shaped, tuned-curves, sac, sac-curves, constant, select or reaction" >&2; exit 2 ;;
   esac
 }
-if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves constant select reaction; fi
+if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves sac sac-curves constant select reaction; fi
 for s in "$@"; do stage "$s"; done
