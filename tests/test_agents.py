@@ -17,7 +17,7 @@ import softgrasp_gym  # noqa: E402, F401
 from softgrasp_gym import cli, leaderboard  # noqa: E402
 from softgrasp_gym.agents import MaxGrip, NoReaction, PredictorTrigger, RandomPolicy  # noqa: E402
 from softgrasp_gym.agents.evaluation import episode_seeds, evaluate, load_policy  # noqa: E402
-from softgrasp_gym.agents.hyperparams import PPOHyperparams, SACHyperparams, load_hyperparams  # noqa: E402
+from softgrasp_gym.agents.hyperparams import HYPERPARAMS_DIR, PPOHyperparams, SACHyperparams, load_hyperparams  # noqa: E402
 from softgrasp_gym.wrappers import FailurePredictorObservation  # noqa: E402
 
 ENV_ID = "softgrasp/SlipHold-v0"
@@ -70,6 +70,30 @@ def test_shipped_hyperparams_parse_into_typed_objects():
     kwargs = ppo.algorithm_kwargs()
     assert "imu_window" not in kwargs and kwargs["policy_kwargs"]["net_arch"] == [64, 64]
     assert isinstance(load_hyperparams("sac", ENV_ID), SACHyperparams)
+
+
+SHIPPED_HYPERPARAMS = [("ppo", "ppo.yml"), ("sac", "sac.yml")] + [
+    ("ppo", f"sweeps/{path.name}") for path in sorted((HYPERPARAMS_DIR / "sweeps").glob("*.yml"))
+]
+
+
+@pytest.mark.parametrize(("algo", "name"), SHIPPED_HYPERPARAMS)
+def test_every_shipped_config_parses_for_each_env_it_names(algo, name):
+    import yaml
+
+    path = HYPERPARAMS_DIR / name
+    env_ids = list(yaml.safe_load(path.read_text()))
+    assert env_ids
+    for env_id in env_ids:
+        hp = load_hyperparams(algo, env_id, path)
+        assert hp.n_timesteps >= 1 and hp.algorithm_kwargs()["policy_kwargs"]["net_arch"] == list(hp.net_arch)
+
+
+def test_the_sac_config_of_sliphold_v2_trains_on_the_tuned_reward():
+    sac = load_hyperparams("sac", "softgrasp/SlipHold-v2")
+    tuned = load_hyperparams("ppo", "softgrasp/SlipHold-v2", HYPERPARAMS_DIR / "sweeps/sliphold_v2_effort0-gsde.yml")
+    assert sac.reward_weights == tuned.reward_weights == {"effort": 0.0}
+    assert sac.imu_window == tuned.imu_window and sac.n_timesteps == 100_000
 
 
 @pytest.mark.parametrize(
