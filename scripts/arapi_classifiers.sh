@@ -7,8 +7,7 @@
 # development or training: v1 21-24, v2 41-44). Writes docs/predictors/$PHYSICS/arapi_dataset_checks.txt,
 # <hand>-arapi16-$PHYSICS-classifier/ (evaluate's outputs) and appends to
 # docs/predictors/$PHYSICS/COMMAND (commit, commands, wall times).
-# Arapi's predictor (the CNN + LSTM) is not trained here: its v0 training took 34 min for one
-# hand on this 2-core machine (2026 s over 12 epochs).
+# Arapi's per-step predictor (the CNN + LSTM) is trained on these files by scripts/arapi_predictors.sh.
 #
 # Run it from a clean checkout of a commit, e.g. git worktree add --detach /tmp/wt HEAD;
 # cd /tmp/wt; PHYSICS=v2 DATA=/path/to/data/v2 PYTHONPATH=$PWD scripts/arapi_classifiers.sh
