@@ -447,3 +447,37 @@ def test_trigger_rules_from_recorded_decisions():
     allowed[0, ticks[3]] = False  # a decision that may not count breaks the run
     first, _ = first_triggers(probs, ticks, success=0, k=3, allowed=allowed)
     assert first.tolist() == [-1, ticks[5]]
+
+
+def test_the_calibrated_threshold_is_the_lowest_that_meets_the_target(monkeypatch):
+    from types import SimpleNamespace
+
+    from softgrasp_gym.predictor import evaluate as ev
+
+    # 4 successes falsely seen as central slips with confidence 0.6 / 0.75 / 0.9 / 0.97 at
+    # every decision, and a failure; classes (success, central, lateral), k = 5
+    confidence = np.array([0.6, 0.75, 0.9, 0.97, 0.99])
+    probs = np.zeros((8, 5, 3))
+    probs[:, :, 1] = confidence
+    probs[:, :, 0] = 1 - confidence
+    trials = [SimpleNamespace(class2=c) for c in ("success",) * 4 + ("failure",)]
+    recorded = ev.Replay(probs.argmax(-1), probs, np.arange(8) * 14 + 13, np.zeros(5), np.zeros(5), 490)
+    monkeypatch.setattr(ev, "replay", lambda *args, **kwargs: recorded)
+    model = SimpleNamespace(classes=("success", "central", "lateral"))
+
+    def calibrate(target):
+        return ev.calibrate_confidence(model, {}, trials, "validation", None, None, target_pct=target)
+
+    one_in_four = calibrate(25.0)  # only the 0.97 success may trigger: the first threshold above 0.9
+    assert one_in_four["threshold"] == 0.91 and one_in_four["false_trigger_pct"] == 25.0 and one_in_four["reached"]
+    assert one_in_four["n_trials"] == 5 and one_in_four["n_successes"] == 4
+    rates = one_in_four["false_trigger_pct_by_threshold"]
+    assert rates[0.6] == 100.0 and rates[0.61] == 75.0 and rates[0.76] == 50.0 and rates[0.9] == 50.0
+    assert list(rates)[-1] == 0.91  # stops at the first that meets it
+    assert calibrate(0.0)["threshold"] == 0.98
+    assert calibrate(100.0)["threshold"] == 0.5
+    probs[:, :4, 1], probs[:, :4, 0] = 1.0, 0.0  # certain on every success: no threshold of the grid helps
+    never = calibrate(10.0)
+    assert never["threshold"] == ev.CALIBRATION_GRID[-1] and never["false_trigger_pct"] == 100.0 and not never["reached"]
+    with pytest.raises(ValueError, match="no success"):
+        ev.calibrate_confidence(model, {}, trials[4:], "validation", None, None, target_pct=10.0)

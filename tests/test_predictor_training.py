@@ -240,3 +240,37 @@ def test_float16_weights_give_nearly_the_same_outputs(tmp_path):
         torch.testing.assert_close(half.sequence_logits(x), model.sequence_logits(x), atol=5e-3, rtol=1e-2)
     with pytest.raises(ValueError, match="weights_dtype"):
         checkpoint.save(model, config, tmp_path / "c", weights_dtype="int8")
+
+
+def test_a_calibrated_trigger_is_set_on_the_validation_split(tmp_path, capsys):
+    from softgrasp_gym.predictor.evaluate import CALIBRATION_GRID
+
+    ck = tmp_path / "ck"
+    config = _train("gru", ck)
+    result = evaluate(ck, AVERTA, tmp_path / "ev", calibrate_on=AVERTA, max_false_triggers=20.0)
+    cal = result["online"]["calibration"]
+    view = data_view(load_dataset(AVERTA), "gru", 1, config["seed"])
+    val_trials = set(view.trial_index[view.positions["val"]].tolist())
+    assert cal["subset"] == "validation" and cal["n_trials"] == len(val_trials)
+    assert not val_trials & set(view.trial_index[view.positions["test"]].tolist())  # never the evaluated trials
+    assert cal["threshold"] in CALIBRATION_GRID and cal["target_false_trigger_pct"] == 20.0
+    assert cal["data"]["sha256"] == file_sha256(AVERTA)
+    rule = [name for name in result["online"]["trigger_rules"] if "calibrated" in name]
+    assert len(rule) == 1 and f"{cal['threshold']:g}" in rule[0] and rule[0] in (tmp_path / "ev" / "comparison.md").read_text()
+
+    with pytest.raises(ValueError, match="is the evaluated file"):
+        one = sorted({t.meta["object"] for t in load_dataset(AVERTA)})[:1]
+        evaluate(ck, AVERTA, tmp_path / "bad1", exclude_objects=one, calibrate_on=AVERTA)
+    with pytest.raises(ValueError, match=r"\[0, 100\), got nan"):
+        evaluate(ck, AVERTA, tmp_path / "bad2", calibrate_on=AVERTA, max_false_triggers=float("nan"))
+    with pytest.raises(ValueError, match="layout"):
+        evaluate(ck, AVERTA, tmp_path / "bad3", calibrate_on=ARAPI)
+    classifier = tmp_path / "clf"
+    _train("classifier", classifier, data=ARAPI)
+    with pytest.raises(ValueError, match="recurrent network"):
+        evaluate(classifier, ARAPI, tmp_path / "bad4", calibrate_on=ARAPI)
+    with pytest.raises(SystemExit) as exc:
+        cli_main(["predictor", "evaluate", "--model", str(ck), "--data", str(AVERTA), "--out", str(tmp_path / "bad5"),
+                  "--calibrate-on", str(AVERTA), "--max-false-triggers", "100"])  # fmt: skip
+    assert exc.value.code == 2 and "max_false_triggers" in capsys.readouterr().err
+    _nothing_written(tmp_path, tmp_path / "bad5")

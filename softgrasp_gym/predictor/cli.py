@@ -59,6 +59,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     ev.add_argument("--phase-gate", default=None, metavar="RECOGNISER",
                     help="also report the online trigger gated by the phase this primitive recogniser reads "
                          "(a shipped name, e.g. softhand-averta17-primitive-glove, or a directory)")
+    ev.add_argument("--calibrate-on", type=pathlib.Path, default=None, metavar="DATA",
+                    help="also report a confidence trigger calibrated on this dataset .h5 (its validation split "
+                         "when it is the model's training file) to at most --max-false-triggers on successes")
+    ev.add_argument("--max-false-triggers", type=float, default=10.0, metavar="PCT",
+                    help="target of --calibrate-on, %% of success trials falsely triggered (default 10)")
     return pred
 
 
@@ -95,7 +100,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
     try:
         result = evaluate(args.model, args.data, args.out, objects=args.objects, exclude_objects=args.exclude_objects,
-                          phase_gate=args.phase_gate)
+                          phase_gate=args.phase_gate, calibrate_on=args.calibrate_on,
+                          max_false_triggers=args.max_false_triggers)
     except ValueError as error:
         sub.error(str(error))
     print((args.out / "comparison.md").read_text(), end="")

@@ -27,7 +27,9 @@ Metrics (all computed from the model's outputs):
   before the hand has closed and settled, from its own encoder), a confidence threshold,
   and both; with ``phase_gate`` (a primitive recogniser), phase-gated: decisions count only
   where the default :class:`~softgrasp_gym.wrappers.PhaseGate` allows them, from the
-  recogniser's causal reading of the glove (and closure) of each trial.
+  recogniser's causal reading of the glove (and closure) of each trial; with
+  ``calibrate_on``, a confidence threshold calibrated on other trials to a false-trigger
+  target (:func:`calibrate_confidence`; ``online["calibration"]`` records how).
 
 ``objects`` / ``exclude_objects`` restrict the evaluated file to some objects (every item
 of the restricted file is evaluated; the unseen-objects protocol). A checkpoint fine-tuned
@@ -39,6 +41,7 @@ Outputs in ``out``: ``evaluation.json``, ``confusion.png``, ``anticipation.png``
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import pathlib
@@ -109,14 +112,23 @@ def evaluate(
     objects: list[str] | None = None,
     exclude_objects: list[str] | None = None,
     phase_gate: str | None = None,
+    calibrate_on: str | os.PathLike | None = None,
+    max_false_triggers: float = 10.0,
 ) -> dict[str, Any]:
     """Evaluates the checkpoint ``model_dir`` on the dataset file ``data``; writes ``out``.
+
+    With ``calibrate_on`` (a dataset file; recurrent networks only) the online figures add a
+    confidence rule whose threshold is calibrated there (:func:`calibrate_confidence`) to at
+    most ``max_false_triggers`` % false triggers on successes: on the validation split when it
+    is the checkpoint's training file, else on all its trials; never on the evaluated trials.
 
     Raises:
         ValueError: a bad checkpoint or dataset, a dataset whose layout does not match the
             model, nothing to evaluate, objects the model was fine-tuned on, an unknown
-            ``phase_gate`` recogniser or one of another glove, or an ``out`` that exists and is
-            not an empty folder or cannot be written (all checked before the work).
+            ``phase_gate`` recogniser or one of another glove, a calibration file that is the
+            evaluated one (outside its training split) or of another glove, a
+            ``max_false_triggers`` outside [0, 100), or an ``out`` that exists and is not an
+            empty folder or cannot be written (all checked before the work).
     """
     from softgrasp_gym.datasets.storage import load_dataset
 
@@ -145,6 +157,9 @@ def evaluate(
     pos = view.positions["test"] if same else np.arange(len(view.x))
     if len(pos) == 0:
         raise ValueError("nothing to evaluate: the test split is empty")
+    calibration_set = None if calibrate_on is None else _calibration_set(
+        calibrate_on, config, seed, val_fraction, mode, evaluated_sha=None if same else sha,
+        max_false_triggers=max_false_triggers)  # fmt: skip
     x, target = view.x[pos], view.target[pos]
     pred = _predict(model, arch, x)
     rate = float(config.get("sample_rate", checkpoint.DEFAULT_SAMPLE_RATE))
@@ -224,7 +239,13 @@ def evaluate(
         result["per_trial"] = per_trial
     if arch in ("predictor", "gru"):
         trials = [dataset.trial(int(i)) for i in np.unique(view.trial_index[pos])]
-        result["online"] = online_figures(model, config, trials, recogniser=recogniser)
+        calibration = None
+        if calibration_set is not None:
+            calibration = calibrate_confidence(model, config, *calibration_set, target_pct=max_false_triggers)
+            calibration["data"] = {"path": str(calibrate_on), "sha256": file_sha256(pathlib.Path(calibrate_on))}
+        result["online"] = online_figures(model, config, trials, recogniser=recogniser, calibration=calibration)
+        if calibration is not None:
+            result["online"]["calibration"] = calibration
     result["paper_reference"] = PAPER["averta2021" if arch == "gru" else "arapi2020"]
 
     with atomic_directory(out) as tmp:
@@ -237,6 +258,29 @@ def evaluate(
             _plot_histogram(anticipation, tmp / "anticipation.png")
         (tmp / COMPARISON).write_text(comparison_markdown(result))
     return result
+
+
+def _calibration_set(path: str | os.PathLike, config: dict[str, Any], seed: int, val_fraction: float, mode: str,
+                     evaluated_sha: str | None, max_false_triggers: float) -> tuple:  # fmt: skip
+    """``(dataset, subset, positions, trial_index)`` of :func:`calibrate_confidence`, checked."""
+    from softgrasp_gym.datasets.storage import load_dataset
+
+    if config["arch"] not in ("predictor", "gru"):
+        raise ValueError(f"a calibrated trigger needs a recurrent network (predictor, gru), not {config['arch']!r}")
+    if not 0.0 <= float(max_false_triggers) < 100.0:
+        raise ValueError(f"max_false_triggers must be a percentage in [0, 100), got {max_false_triggers!r}")
+    path = pathlib.Path(path)
+    sha = file_sha256(path)
+    if sha == evaluated_sha:
+        raise ValueError(f"calibration file {path} is the evaluated file: calibrating on the test trials")
+    dataset = load_dataset(path)
+    if dataset.attrs["imu_layout"] != config["layout"]:
+        raise ValueError(f"calibration file layout {dataset.attrs['imu_layout']!r} does not match the model's "
+                         f"{config['layout']!r}")  # fmt: skip
+    if sha != (config.get("dataset") or {}).get("sha256"):
+        return dataset, "calibration-file", None, None
+    view = data_view(dataset, config["arch"], config.get("delta"), seed, val_fraction, segment_mode=mode)
+    return dataset, "validation", view.positions["val"], view.trial_index
 
 
 def _trigger_class_of(classes: list[str], trial) -> int:
@@ -332,31 +376,95 @@ def phase_gate_mask(recogniser, trials: list, sample_rate: float) -> np.ndarray:
     return PhaseGate().allowed(probs.reshape(-1, probs.shape[-1]), times.reshape(-1)).reshape(times.shape)
 
 
-def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate: float = 5.0,
-                   recogniser=None) -> dict[str, Any]:  # fmt: skip
-    """Replays whole trials through the online loop in both modes (see the module docstring);
-    with ``recogniser`` (a :class:`~softgrasp_gym.wrappers.recognised_primitive.StreamingRecogniser`)
-    also under the phase gate."""
+@dataclasses.dataclass(frozen=True)
+class Replay:
+    """Whole trials replayed through the online loop: each 5 Hz decision (``preds``, ``probs``:
+    ``(n_ticks, n_trials[, n_classes])``, at samples ``ticks``) and each trial's first trigger
+    under the paper's rule (sample ``first``, -1: never; class ``cls``)."""
+
+    preds: np.ndarray
+    probs: np.ndarray
+    ticks: np.ndarray
+    first: np.ndarray
+    cls: np.ndarray
+    window: int
+
+
+def replay(model, config: dict[str, Any], trials: list, mode: str, k: int = 5, rate: float = 5.0) -> Replay:
+    """Replays whole ``trials`` (of one length) sample by sample through an :class:`OnlinePredictor`."""
     lengths = {len(t.time) for t in trials}
     if len(lengths) != 1:
         raise ValueError(f"online replay needs trials of one length, got lengths {sorted(lengths)}")
     x = np.stack([t.imu for t in trials]).astype(np.float32)  # (n, T, n_imu, 6)
-    runs = {}
-    for mode in ("windowed", "streaming"):
-        online = OnlinePredictor(model, len(trials), config=config, mode=mode, k=k, inference_rate=rate)
-        preds, probs, ticks = [], [], []
-        first_trigger, trigger_class = np.full(len(trials), -1), np.full(len(trials), -1)
-        for step in range(x.shape[1]):
-            d = online.push(x[:, step])
-            if d.decided.any():
-                preds.append(d.pred.copy())
-                probs.append(d.probs.copy())
-                ticks.append(step)
-            new = d.trigger & (first_trigger < 0)
-            first_trigger[new], trigger_class[new] = step, d.pred[new]
-        runs[mode] = (np.stack(preds), first_trigger, trigger_class, np.stack(probs), np.array(ticks))
-    agree = runs["windowed"][0] == runs["streaming"][0]
-    _, first, cls, probs, ticks = runs["windowed"]
+    online = OnlinePredictor(model, len(trials), config=config, mode=mode, k=k, inference_rate=rate)
+    preds, probs, ticks = [], [], []
+    first, cls = np.full(len(trials), -1), np.full(len(trials), -1)
+    for step in range(x.shape[1]):
+        d = online.push(x[:, step])
+        if d.decided.any():
+            preds.append(d.pred.copy())
+            probs.append(d.probs.copy())
+            ticks.append(step)
+        new = d.trigger & (first < 0)
+        first[new], cls[new] = step, d.pred[new]
+    return Replay(np.stack(preds), np.stack(probs), np.array(ticks), first, cls, online.window)
+
+
+#: Thresholds tried by :func:`calibrate_confidence`, lowest first.
+CALIBRATION_GRID = tuple(np.round(np.arange(0.50, 0.995, 0.01), 2)) + (0.995, 0.999)
+#: Name of the calibrated confidence rule in ``online["trigger_rules"]``.
+CALIBRATED_RULE = "confidence >= {threshold:g} (calibrated: <= {target:g} % false triggers on {n} {subset} successes)"
+
+
+def calibrate_confidence(model, config: dict[str, Any], dataset, subset: str, positions: np.ndarray | None,
+                         trial_index: np.ndarray | None, target_pct: float, k: int = 5,
+                         rate: float = 5.0) -> dict[str, Any]:  # fmt: skip
+    """The lowest confidence of :data:`CALIBRATION_GRID` whose online false triggers on the
+    calibration trials' successes are at most ``target_pct`` (else the grid's highest).
+
+    The calibration trials are ``dataset``'s items at ``positions`` (their trials by
+    ``trial_index``) or, with ``positions=None``, every trial. False triggers cannot rise with
+    the threshold (a decision below it breaks the run), so the lowest such threshold keeps the
+    most warnings.
+    """
+    if positions is None:
+        trials = list(dataset)
+    else:
+        trials = [dataset.trial(int(i)) for i in np.unique(trial_index[positions])]
+    successes = np.array([t.class2 == "success" for t in trials])
+    if not successes.any():
+        raise ValueError(f"the calibration trials ({subset}) hold no success to count false triggers on")
+    run = replay(model, config, trials, "windowed", k, rate)
+    success = list(model.classes).index("success")
+    rates = {}
+    for threshold in CALIBRATION_GRID:
+        first, _ = first_triggers(run.probs, run.ticks, success, k, confidence=float(threshold))
+        rates[float(threshold)] = float(100.0 * np.mean(first[successes] >= 0))
+        if rates[float(threshold)] <= target_pct:
+            break
+    threshold = float(threshold)
+    return {
+        "subset": subset,
+        "n_trials": len(trials),
+        "n_successes": int(successes.sum()),
+        "target_false_trigger_pct": float(target_pct),
+        "threshold": threshold,
+        "false_trigger_pct": rates[threshold],
+        "reached": rates[threshold] <= target_pct,
+        "false_trigger_pct_by_threshold": rates,
+    }
+
+
+def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate: float = 5.0,
+                   recogniser=None, calibration: dict[str, Any] | None = None) -> dict[str, Any]:  # fmt: skip
+    """Replays whole trials through the online loop in both modes (see the module docstring);
+    with ``recogniser`` (a :class:`~softgrasp_gym.wrappers.recognised_primitive.StreamingRecogniser`)
+    also under the phase gate; with ``calibration`` (:func:`calibrate_confidence`) also under
+    its threshold."""
+    runs = {mode: replay(model, config, trials, mode, k, rate) for mode in ("windowed", "streaming")}
+    agree = runs["windowed"].preds == runs["streaming"].preds
+    windowed = runs["windowed"]
+    first, cls, probs, ticks = windowed.first, windowed.cls, windowed.probs, windowed.ticks
     sample_rate = float(config["sample_rate"])
     classes = list(model.classes)
     figures = _trigger_figures(trials, first, cls, classes, sample_rate)
@@ -372,11 +480,15 @@ def online_figures(model, config: dict[str, Any], trials: list, k: int = 5, rate
     if recogniser is not None:
         gate = PHASE_GATE_RULE.format(recogniser=recogniser.name)
         rules[gate] = first_triggers(probs, ticks, success, k, allowed=phase_gate_mask(recogniser, trials, sample_rate))
+    if calibration is not None:
+        name = CALIBRATED_RULE.format(threshold=calibration["threshold"], target=calibration["target_false_trigger_pct"],
+                                      n=calibration["n_successes"], subset=calibration["subset"])
+        rules[name] = first_triggers(probs, ticks, success, k, confidence=calibration["threshold"])
     phases = _false_trigger_phases(trials, first)
     return {
         "inference_rate_hz": rate,
         "k": k,
-        "window": online.window,
+        "window": windowed.window,
         "n_trials": len(trials),
         "n_decisions": int(agree.size),
         "streaming_agreement_pct": _pct(agree.sum(), agree.size),
