@@ -3,7 +3,8 @@
 # Averta GRUs (Delta 1 / 2 / 3 s) trained on the training file with scripts/train_pretrained.sh's
 # settings into softgrasp_gym/predictor/weights/softhand-averta17-$PHYSICS-gruD (other versions'
 # weights, which back their results, are left alone), and their evaluations on the test file
-# (a root seed never used in development or training). Writes docs/predictors/$PHYSICS/:
+# (a root seed never used in development or training; with a confidence trigger calibrated on the
+# training file's validation split to <= 10 % false triggers). Writes docs/predictors/$PHYSICS/:
 # dataset_checks.txt (each command above its output), softhand-averta17-$PHYSICS-gruD/
 # (evaluate's outputs) and COMMAND (the commit, every command and its wall time).
 #
@@ -74,9 +75,10 @@ train_one() {
   timed softgrasp predictor train --arch gru --delta "$1" --data "$DATA/averta2021_train.h5" --seed 0 \
     --out "$WEIGHTS/softhand-averta17-$PHYSICS-gru$1" --no-progress
 }
-evaluate_one() {
+evaluate_one() {  # remakes the evaluation; the online figures add a trigger calibrated on the validation split
+  rm -rf "$EVAL/softhand-averta17-$PHYSICS-gru$1"
   timed softgrasp predictor evaluate --model "$WEIGHTS/softhand-averta17-$PHYSICS-gru$1" --data "$DATA/averta2021_test.h5" \
-    --out "$EVAL/softhand-averta17-$PHYSICS-gru$1"
+    --calibrate-on "$DATA/averta2021_train.h5" --out "$EVAL/softhand-averta17-$PHYSICS-gru$1"
 }
 if has train; then run_deltas train_one; fi
 if has evaluate; then run_deltas evaluate_one; fi

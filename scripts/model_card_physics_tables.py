@@ -76,9 +76,10 @@ def main() -> None:
     print("| online trigger rule (same 5 Hz decisions) | Delta | false triggers on successes | failures triggered "
           "before the drop | ... right class | mean lead | online trial accuracy |")
     print("|---|---|---|---|---|---|---|")
-    for name in new[1]["online"]["trigger_rules"]:
+    rules = {d: list(new[d]["online"]["trigger_rules"].items()) for d in (1, 2, 3)}  # one order; a calibrated
+    for i in range(len(rules[1])):                                                    # rule names its own threshold
         for d in (1, 2, 3):
-            r = new[d]["online"]["trigger_rules"][name]
+            name, r = rules[d][i]
             print(f"| {name} | {d} s | {_ci(r['successes_false_trigger_pct'], r['n_successes'])} "
                   f"| {_ci(r['failures_triggered_before_drop_pct'], r['n_failures'])} "
                   f"| {_ci(r['failures_triggered_right_class_pct'], r['n_failures'])} | {_s(r['mean_trigger_lead_s'])} "
