@@ -14,6 +14,7 @@ from typing import Any
 
 HYPERPARAMS_DIR = pathlib.Path(__file__).parent / "hyperparams"
 ACTIVATIONS = ("tanh", "relu")
+VEC_ENVS = ("dummy", "subproc")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,6 +34,9 @@ class _Common:
     #: ``sde_sample_freq`` steps (-1: a rollout) instead of white noise at 70 Hz
     use_sde: bool = False
     sde_sample_freq: int = -1
+    #: the training envs' SB3 vector env: ``dummy`` (all in this process) or ``subproc`` (a
+    #: process each, ``SubprocVecEnv``); the same seeds give the same model either way
+    vec_env: str = "dummy"
 
     def __post_init__(self) -> None:
         for name in ("n_envs", "n_timesteps", "batch_size"):
@@ -48,12 +52,14 @@ class _Common:
             from softgrasp_gym.wrappers.reward_weights import check_reward_weights
 
             object.__setattr__(self, "reward_weights", check_reward_weights(self.reward_weights))
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"hyper-parameter vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
         if self.sde_sample_freq < -1 or self.sde_sample_freq == 0:
             raise ValueError(f"hyper-parameter sde_sample_freq must be -1 or >= 1, got {self.sde_sample_freq}")
 
     #: fields that configure the run rather than the SB3 algorithm's constructor
     _RUN_FIELDS = ("policy", "n_envs", "n_timesteps", "imu_window", "net_arch", "activation", "log_std_init",
-                   "reward_weights")
+                   "reward_weights", "vec_env")
 
     def algorithm_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of the SB3 algorithm (``policy_kwargs`` built from names)."""

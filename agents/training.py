@@ -2,7 +2,7 @@
 
 A run trains ``algo`` on ``env_id`` with the hyper-parameters of ``agents/hyperparams``
 on ``n_envs`` environments in one process (``DummyVecEnv``, one torch thread: the env's
-physics dominates), with an evaluation callback (``EvalCallback``, 5 times a run, 5 episodes
+physics dominates) or, with ``vec_env: subproc``, one process each (``SubprocVecEnv``), with an evaluation callback (``EvalCallback``, 5 times a run, 5 episodes
 by default, best model kept), checkpoints (``CheckpointCallback``), TensorBoard logs when ``tensorboard`` is
 installed and a progress bar when ``tqdm`` and ``rich`` are. It writes into ``out``:
 
@@ -107,23 +107,27 @@ class ObservationSetup:
         return env
 
     def make_vec(self, env_id: str, n_envs: int, seed: int, env_options: dict[str, Any],
-                 reward: TrainingReward | None = None):
-        """A seeded ``DummyVecEnv`` with these wrappers (the predictor batched over it, or per env
-        where the batched wrapper cannot serve: on envs that prime their predictors, inside the
-        ``IMUWindow``, and with a phase gate), on the training ``reward`` when given."""
+                 reward: TrainingReward | None = None, vec_env: str = "dummy"):
+        """A seeded ``DummyVecEnv`` (``vec_env="subproc"``: ``SubprocVecEnv``, an env per process)
+        with these wrappers (the predictor batched over it, or per env where the batched wrapper
+        cannot serve: on envs that prime their predictors, inside the ``IMUWindow``, and with a
+        phase gate), on the training ``reward`` when given."""
         from stable_baselines3.common.env_util import make_vec_env
-        from stable_baselines3.common.vec_env import DummyVecEnv
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-        from softgrasp_gym.wrappers.predictor import primes_predictors
+        from softgrasp_gym.wrappers.predictor import sb3_primes, primes_predictors
 
         def wrap(env: gym.Env) -> gym.Env:
             if reward is not None:
                 env = reward.wrap(env)
             return self.wrap(env, predictor=primes_predictors(env) or self.phase_gate is not None)
 
-        venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=DummyVecEnv,
+        classes = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
+        if vec_env not in classes:
+            raise ValueError(f"vec_env must be one of {sorted(classes)}, got {vec_env!r}")
+        venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_options, vec_env_cls=classes[vec_env],
                             wrapper_class=wrap)
-        if self.predictor is not None and self.phase_gate is None and not primes_predictors(venv.envs[0]):
+        if self.predictor is not None and self.phase_gate is None and not sb3_primes(venv).any():
             from softgrasp_gym.wrappers import VecFailurePredictor
 
             venv = VecFailurePredictor(venv, self.predictor)
@@ -236,7 +240,7 @@ def train(
     torch.set_num_threads(1)
     set_random_seed(seed)
     reward = TrainingReward(hp.reward_weights, predictor_reward, predictor_reward_weight, hp.gamma)
-    venv = setup.make_vec(env_id, hp.n_envs, seed, env_options, reward)
+    venv = setup.make_vec(env_id, hp.n_envs, seed, env_options, reward, vec_env=hp.vec_env)
     eval_env = setup.make_vec(env_id, 1, seed + EVAL_SEED_OFFSET, env_options, reward)
     per_env = max(budget // hp.n_envs, 1)
     callbacks = [

@@ -96,9 +96,31 @@ def test_the_sac_config_of_sliphold_v2_trains_on_the_tuned_reward():
     assert sac.imu_window == tuned.imu_window and sac.n_timesteps == 100_000
 
 
+def test_subprocess_training_envs_step_as_the_in_process_ones(slip_net):
+    from softgrasp_gym.agents.training import ObservationSetup, TrainingReward
+
+    setup, reward = ObservationSetup(imu_window=2, predictor=str(slip_net)), TrainingReward({"effort": 0.5})
+    venvs = [setup.make_vec(ENV_ID, 2, 7, {}, reward, vec_env=kind) for kind in ("dummy", "subproc")]
+    assert [type(v.venv).__name__ for v in venvs] == ["DummyVecEnv", "SubprocVecEnv"]  # the predictor batched over both
+    try:
+        first = [v.reset() for v in venvs]
+        assert all(np.array_equal(first[0][k], first[1][k]) for k in first[0])
+        actions = np.random.default_rng(0).uniform(-1, 1, (30, 2, 3)).astype(np.float32)
+        for action in actions:
+            (obs_a, rew_a, done_a, _), (obs_b, rew_b, done_b, _) = (v.step(action) for v in venvs)
+            assert all(np.array_equal(obs_a[k], obs_b[k]) for k in obs_a)
+            assert np.array_equal(rew_a, rew_b) and np.array_equal(done_a, done_b)
+    finally:
+        for v in venvs:
+            v.close()
+    with pytest.raises(ValueError, match="vec_env must be one of"):
+        setup.make_vec(ENV_ID, 1, 0, {}, vec_env="ray")
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [
+        ("softgrasp/SlipHold-v0: {vec_env: threads}", "vec_env must be one of ('dummy', 'subproc')"),
         ("softgrasp/SlipHold-v0: {n_stepz: 5}", "unknown hyper-parameter(s) ['n_stepz']"),
         ("softgrasp/SlipHold-v0: {learning_rate: \"__import__('os').getcwd()\"}", "learning_rate"),
         ("softgrasp/SlipHold-v0: {n_envs: 2.5}", "n_envs"),

@@ -57,7 +57,7 @@ def primes_predictors(env: gym.Env) -> bool:
     return bool(getattr(env.unwrapped, PRIME_ATTR, False))
 
 
-def _sb3_primes(venv) -> np.ndarray:
+def sb3_primes(venv) -> np.ndarray:
     """``(num_envs,)`` bool: which envs of an SB3 ``VecEnv`` ask for priming."""
     if not venv.has_attr(PRIME_ATTR):
         return np.zeros(venv.num_envs, dtype=bool)
@@ -353,7 +353,7 @@ class VecFailurePredictor(_vec_env_wrapper()):
         super().__init__(venv, observation_space=space)
         self.observation, self.reward = observation, reward
         self.weight, self.potential, self.gamma = float(weight), bool(potential), float(gamma)
-        self.prime = _sb3_primes(venv)
+        self.prime = sb3_primes(venv)
         self._risk = np.zeros(venv.num_envs)
 
     def _augment(self, obs: dict[str, np.ndarray], features: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
