@@ -40,10 +40,12 @@ PRETRAINED: dict[str, str] = {
     "softhand-arapi16-v1-predictor": "SoftHand, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor (CNN + LSTM)",
     "rbo-arapi16-v1-predictor": "RBO hand, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor (CNN + LSTM)",
     "mixed-arapi16-v1-predictor": "SoftHand and RBO hand merged, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor",
-    # physics v2: Arapi 2020's classifier for paper 1's three columns (200 training trials per hand)
+    # physics v2: Arapi 2020's classifier for paper 1's three columns, its predictor for two (200 training trials per hand)
     "softhand-arapi16-v2-classifier": "SoftHand, arapi16 glove, physics v2: Arapi 2020 whole-trial success/failure classifier",
     "rbo-arapi16-v2-classifier": "RBO hand, arapi16 glove, physics v2: Arapi 2020 whole-trial success/failure classifier",
     "mixed-arapi16-v2-classifier": "SoftHand and RBO hand merged, arapi16 glove, physics v2: Arapi 2020 whole-trial classifier",
+    "softhand-arapi16-v2-predictor": "SoftHand, arapi16 glove, physics v2: Arapi 2020 per-step failure predictor (CNN + LSTM)",
+    "rbo-arapi16-v2-predictor": "RBO hand, arapi16 glove, physics v2: Arapi 2020 per-step failure predictor (CNN + LSTM)",
 }
 
 #: name -> sha256 of its shipped ``model.safetensors`` (update with the weights, never from the files).
@@ -68,6 +70,8 @@ PRETRAINED_SHA256: dict[str, str] = {
     "softhand-arapi16-v2-classifier": "3320597a6286a9cc4f1f53ee94959196ba768238ebf7834d17436767c9edadeb",
     "rbo-arapi16-v2-classifier": "42ae968d22a0aa9748a36f0dd540283ca2ed40406e010147f5743432fc91e864",
     "mixed-arapi16-v2-classifier": "10da3a73f8808d979af05d079b3ec62c53f7477b17644f35fd43dea3bd07b4fb",
+    "softhand-arapi16-v2-predictor": "ab6ba1bb7d8990ecce0bcec120e987360196112bf89cc366ea0920a8bb60598d",
+    "rbo-arapi16-v2-predictor": "bb7afd922c87cee72626a430915656e8ffa3c5a54f3f28c86a488986a67794ad",
 }
 
 
