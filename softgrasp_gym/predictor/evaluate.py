@@ -241,8 +241,8 @@ def evaluate(
         trials = [dataset.trial(int(i)) for i in np.unique(view.trial_index[pos])]
         calibration = None
         if calibration_set is not None:
-            calibration = calibrate_confidence(model, config, *calibration_set, target_pct=max_false_triggers)
-            calibration["data"] = {"path": str(calibrate_on), "sha256": file_sha256(pathlib.Path(calibrate_on))}
+            trials_of, record = calibration_set
+            calibration = {**calibrate_confidence(model, config, *trials_of, target_pct=max_false_triggers), "data": record}
         result["online"] = online_figures(model, config, trials, recogniser=recogniser, calibration=calibration)
         if calibration is not None:
             result["online"]["calibration"] = calibration
@@ -262,7 +262,8 @@ def evaluate(
 
 def _calibration_set(path: str | os.PathLike, config: dict[str, Any], seed: int, val_fraction: float, mode: str,
                      evaluated_sha: str | None, max_false_triggers: float) -> tuple:  # fmt: skip
-    """``(dataset, subset, positions, trial_index)`` of :func:`calibrate_confidence`, checked."""
+    """``((dataset, subset, positions, trial_index), file record)``: the calibration trials of
+    :func:`calibrate_confidence`, checked, and the file's path and sha256."""
     from softgrasp_gym.datasets.storage import load_dataset
 
     if config["arch"] not in ("predictor", "gru"):
@@ -277,10 +278,11 @@ def _calibration_set(path: str | os.PathLike, config: dict[str, Any], seed: int,
     if dataset.attrs["imu_layout"] != config["layout"]:
         raise ValueError(f"calibration file layout {dataset.attrs['imu_layout']!r} does not match the model's "
                          f"{config['layout']!r}")  # fmt: skip
+    record = {"path": str(path), "sha256": sha}
     if sha != (config.get("dataset") or {}).get("sha256"):
-        return dataset, "calibration-file", None, None
+        return (dataset, "calibration-file", None, None), record
     view = data_view(dataset, config["arch"], config.get("delta"), seed, val_fraction, segment_mode=mode)
-    return dataset, "validation", view.positions["val"], view.trial_index
+    return (dataset, "validation", view.positions["val"], view.trial_index), record
 
 
 def _trigger_class_of(classes: list[str], trial) -> int:
