@@ -2,8 +2,8 @@
 
 A run trains ``algo`` on ``env_id`` with the hyper-parameters of ``agents/hyperparams``
 on ``n_envs`` environments in one process (``DummyVecEnv``, one torch thread: the env's
-physics dominates) or, with ``vec_env: subproc``, one process each (``SubprocVecEnv``), with an evaluation callback (``EvalCallback``, 5 times a run, 5 episodes
-by default, best model kept), checkpoints (``CheckpointCallback``), TensorBoard logs when ``tensorboard`` is
+physics dominates) or, with ``vec_env: subproc``, one process each (``SubprocVecEnv``), with
+an evaluation callback (``EvalCallback``, 5 times a run, 5 episodes by default, best model kept), checkpoints (``CheckpointCallback``), TensorBoard logs when ``tensorboard`` is
 installed and a progress bar when ``tqdm`` and ``rich`` are. It writes into ``out``:
 
 * ``model.zip``: the final model; ``best/best_model.zip``, ``checkpoints/``, ``eval/``, ``tb/``;
@@ -115,7 +115,7 @@ class ObservationSetup:
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-        from softgrasp_gym.wrappers.predictor import sb3_primes, primes_predictors
+        from softgrasp_gym.wrappers.predictor import primes_predictors, sb3_primes
 
         def wrap(env: gym.Env) -> gym.Env:
             if reward is not None:
