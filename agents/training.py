@@ -3,8 +3,9 @@
 A run trains ``algo`` on ``env_id`` with the hyper-parameters of ``agents/hyperparams``
 on ``n_envs`` environments in one process (``DummyVecEnv``, one torch thread: the env's
 physics dominates) or, with ``vec_env: subproc``, one process each (``SubprocVecEnv``), with
-an evaluation callback (``EvalCallback``, 5 times a run, 5 episodes by default, best model kept), checkpoints (``CheckpointCallback``), TensorBoard logs when ``tensorboard`` is
-installed and a progress bar when ``tqdm`` and ``rich`` are. It writes into ``out``:
+an evaluation callback (``EvalCallback``, 5 times a run, 5 episodes by default, best model
+kept), checkpoints (``CheckpointCallback``), TensorBoard logs when ``tensorboard`` is installed
+and a progress bar when ``tqdm`` and ``rich`` are. It writes into ``out``:
 
 * ``model.zip``: the final model; ``best/best_model.zip``, ``checkpoints/``, ``eval/``, ``tb/``;
 * ``run.json``: algorithm, env id and options, seed, budget, the typed hyper-parameters,
