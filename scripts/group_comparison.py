@@ -22,19 +22,19 @@ from scipy import stats
 RESULTS = pathlib.Path("leaderboards/results")
 
 
-def group_values(task: str, metric: str) -> dict[str, list[tuple[str, float]]]:
-    """group -> [(entry, value of ``metric``)] over the task's results, entries sorted by name."""
+def group_values(task: str, metric: str) -> dict[str, list[float]]:
+    """group -> the values of ``metric`` of its entries, in the order of the entries' names."""
     folder = RESULTS / task
     if not folder.is_dir():
         raise SystemExit(f"no results folder {folder}")
-    groups: dict[str, list[tuple[str, float]]] = {}
+    groups: dict[str, list[float]] = {}
     for path in sorted(folder.glob("*.json")):
         result = json.loads(path.read_text())
         if result.get("group") is None:
             continue
         if metric not in result["metrics"]:
             raise SystemExit(f"{path}: no metric {metric!r}; it has {sorted(result['metrics'])}")
-        groups.setdefault(result["group"], []).append((path.stem, float(result["metrics"][metric]["value"])))
+        groups.setdefault(result["group"], []).append(float(result["metrics"][metric]["value"]))
     return groups
 
 
@@ -59,12 +59,12 @@ def table(task: str, names: list[str], metric: str) -> str:
     small = [n for n in names if len(groups[n]) < 2]
     if small:
         raise SystemExit(f"{task}: group(s) {small} have fewer than 2 entries: no interval over seeds")
-    values = {n: np.array([v for _, v in groups[n]]) for n in names}
+    values = {n: np.array(groups[n]) for n in names}
     lines = [f"# {task}: {metric} of groups over training seeds", "",
              "| group | entries | per entry | mean [95 % t over seeds] |", "|---|---|---|---|"]
     for n in names:
         lo, hi = t_interval(values[n])
-        per = ", ".join(f"{v:.3f}" for _, v in groups[n])
+        per = ", ".join(f"{v:.3f}" for v in values[n])
         lines.append(f"| {n} | {len(values[n])} | {per} | {values[n].mean():.3f} [{lo:.3f}, {hi:.3f}] |")
     lines += ["", "| difference | mean | Welch 95 % interval | p |", "|---|---|---|---|"]
     for a, b in itertools.combinations(names, 2):

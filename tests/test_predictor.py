@@ -466,7 +466,7 @@ def test_the_calibrated_threshold_is_the_lowest_that_meets_the_target(monkeypatc
     model = SimpleNamespace(classes=("success", "central", "lateral"))
 
     def calibrate(target):
-        return ev.calibrate_confidence(model, {}, trials, "validation", None, None, target_pct=target)
+        return ev.calibrate_confidence(model, {}, trials, "validation", target_pct=target)
 
     one_in_four = calibrate(25.0)  # only the 0.97 success may trigger: the first threshold above 0.9
     assert one_in_four["threshold"] == 0.91 and one_in_four["false_trigger_pct"] == 25.0 and one_in_four["reached"]
@@ -480,4 +480,4 @@ def test_the_calibrated_threshold_is_the_lowest_that_meets_the_target(monkeypatc
     never = calibrate(10.0)
     assert never["threshold"] == ev.CALIBRATION_GRID[-1] and never["false_trigger_pct"] == 100.0 and not never["reached"]
     with pytest.raises(ValueError, match="no success"):
-        ev.calibrate_confidence(model, {}, trials[4:], "validation", None, None, target_pct=10.0)
+        ev.calibrate_confidence(model, {}, trials[4:], "validation", target_pct=10.0)

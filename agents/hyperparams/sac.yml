@@ -30,6 +30,6 @@ softgrasp/SlipHold-v2:
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
-  net_arch: [64, 64]       # PPO's width; 256x256 costs 10 ms a gradient step here (4.2 ms at 64x64)
+  net_arch: [64, 64]       # PPO's width; an SB3 SAC gradient step at 256x256 took 10 ms on this 2-core machine, 4.2 ms at 64x64
   activation: relu
   reward_weights: {effort: 0.0}   # the PPO sweep's finding: the effort term outweighs holding (docs/leaderboard/sweep)

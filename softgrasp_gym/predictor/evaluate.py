@@ -241,8 +241,8 @@ def evaluate(
         trials = [dataset.trial(int(i)) for i in np.unique(view.trial_index[pos])]
         calibration = None
         if calibration_set is not None:
-            trials_of, record = calibration_set
-            calibration = {**calibrate_confidence(model, config, *trials_of, target_pct=max_false_triggers), "data": record}
+            cal_trials, subset, record = calibration_set
+            calibration = {**calibrate_confidence(model, config, cal_trials, subset, max_false_triggers), "data": record}
         result["online"] = online_figures(model, config, trials, recogniser=recogniser, calibration=calibration)
         if calibration is not None:
             result["online"]["calibration"] = calibration
@@ -262,8 +262,9 @@ def evaluate(
 
 def _calibration_set(path: str | os.PathLike, config: dict[str, Any], seed: int, val_fraction: float, mode: str,
                      evaluated_sha: str | None, max_false_triggers: float) -> tuple:  # fmt: skip
-    """``((dataset, subset, positions, trial_index), file record)``: the calibration trials of
-    :func:`calibrate_confidence`, checked, and the file's path and sha256."""
+    """``(trials, subset, file record)``: the calibration trials of :func:`calibrate_confidence`
+    (the training file's validation split, else every trial of the file), checked, and the
+    file's path and sha256."""
     from softgrasp_gym.datasets.storage import load_dataset
 
     if config["arch"] not in ("predictor", "gru"):
@@ -280,9 +281,10 @@ def _calibration_set(path: str | os.PathLike, config: dict[str, Any], seed: int,
                          f"{config['layout']!r}")  # fmt: skip
     record = {"path": str(path), "sha256": sha}
     if sha != (config.get("dataset") or {}).get("sha256"):
-        return (dataset, "calibration-file", None, None), record
+        return list(dataset), "calibration-file", record
     view = data_view(dataset, config["arch"], config.get("delta"), seed, val_fraction, segment_mode=mode)
-    return (dataset, "validation", view.positions["val"], view.trial_index), record
+    val_trials = np.unique(view.trial_index[view.positions["val"]])
+    return [dataset.trial(int(i)) for i in val_trials], "validation", record
 
 
 def _trigger_class_of(classes: list[str], trial) -> int:
@@ -418,21 +420,13 @@ CALIBRATION_GRID = tuple(np.round(np.arange(0.50, 0.995, 0.01), 2)) + (0.995, 0.
 CALIBRATED_RULE = "confidence >= {threshold:g} (calibrated: <= {target:g} % false triggers on {n} {subset} successes)"
 
 
-def calibrate_confidence(model, config: dict[str, Any], dataset, subset: str, positions: np.ndarray | None,
-                         trial_index: np.ndarray | None, target_pct: float, k: int = 5,
+def calibrate_confidence(model, config: dict[str, Any], trials: list, subset: str, target_pct: float, k: int = 5,
                          rate: float = 5.0) -> dict[str, Any]:  # fmt: skip
     """The lowest confidence of :data:`CALIBRATION_GRID` whose online false triggers on the
-    calibration trials' successes are at most ``target_pct`` (else the grid's highest).
-
-    The calibration trials are ``dataset``'s items at ``positions`` (their trials by
-    ``trial_index``) or, with ``positions=None``, every trial. False triggers cannot rise with
-    the threshold (a decision below it breaks the run), so the lowest such threshold keeps the
-    most warnings.
+    successes of the calibration ``trials`` (named ``subset``) are at most ``target_pct`` (else
+    the grid's highest). False triggers cannot rise with the threshold (a decision below it
+    breaks the run), so the lowest such threshold keeps the most warnings.
     """
-    if positions is None:
-        trials = list(dataset)
-    else:
-        trials = [dataset.trial(int(i)) for i in np.unique(trial_index[positions])]
     successes = np.array([t.class2 == "success" for t in trials])
     if not successes.any():
         raise ValueError(f"the calibration trials ({subset}) hold no success to count false triggers on")
