@@ -178,10 +178,10 @@ def run_episodes(
     try:
         for seed in seeds:
             obs, info = env.reset(seed=seed)
-            start, total, steps, done = True, 0.0, 0, False
-            while not done:
+            state, start, total, steps, done = None, True, 0.0, 0, False
+            while not done:  # a recurrent policy's state is carried, and reset by ``start``
                 batch = {key: value[None] for key, value in obs.items()}
-                action, _ = loaded.policy.predict(batch, None, np.array([start]), deterministic=True)
+                action, state = loaded.policy.predict(batch, state, np.array([start]), deterministic=True)
                 obs, reward, terminated, truncated, info = env.step(action[0])
                 start, total, steps = False, total + float(reward), steps + 1
                 done = terminated or truncated

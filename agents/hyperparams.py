@@ -58,18 +58,19 @@ class _Common:
             raise ValueError(f"hyper-parameter sde_sample_freq must be -1 or >= 1, got {self.sde_sample_freq}")
 
     #: fields that configure the run rather than the SB3 algorithm's constructor
-    _RUN_FIELDS = ("policy", "n_envs", "n_timesteps", "imu_window", "net_arch", "activation", "log_std_init",
-                   "reward_weights", "vec_env")
+    _RUN_FIELDS = ("policy", "n_envs", "n_timesteps", "imu_window", "net_arch", "activation", "reward_weights", "vec_env")
+    #: fields passed to the policy's constructor as they are (``policy_kwargs``)
+    _POLICY_FIELDS: typing.ClassVar[tuple[str, ...]] = ()
 
     def algorithm_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of the SB3 algorithm (``policy_kwargs`` built from names)."""
         import torch
 
-        kwargs = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in self._RUN_FIELDS}
+        skip = self._RUN_FIELDS + self._POLICY_FIELDS
+        kwargs = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in skip}
         activation = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[self.activation]
         policy_kwargs: dict[str, Any] = {"net_arch": list(self.net_arch), "activation_fn": activation}
-        if getattr(self, "log_std_init", None) is not None:
-            policy_kwargs["log_std_init"] = self.log_std_init
+        policy_kwargs.update({name: getattr(self, name) for name in self._POLICY_FIELDS})
         kwargs["policy_kwargs"] = policy_kwargs
         return kwargs
 
@@ -85,6 +86,33 @@ class PPOHyperparams(_Common):
     max_grad_norm: float = 0.5
     log_std_init: float = 0.0
 
+    _POLICY_FIELDS = ("log_std_init",)
+
+
+@dataclasses.dataclass(frozen=True)
+class RecurrentPPOHyperparams(PPOHyperparams):
+    """sb3-contrib's ``RecurrentPPO``: PPO whose actor and critic each read an LSTM's state
+    (memory instead of, or beside, the ``imu_window`` frame stack)."""
+
+    policy: str = "MultiInputLstmPolicy"
+    lstm_hidden_size: int = 64
+    n_lstm_layers: int = 1
+    #: one LSTM for actor and critic (``shared_lstm``), or a critic LSTM of its own
+    #: (``enable_critic_lstm``), or neither (the critic reads the features alone); not both
+    shared_lstm: bool = False
+    enable_critic_lstm: bool = True
+
+    _POLICY_FIELDS = ("log_std_init", "lstm_hidden_size", "n_lstm_layers", "shared_lstm", "enable_critic_lstm")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("lstm_hidden_size", "n_lstm_layers"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"hyper-parameter {name} must be >= 1, got {getattr(self, name)}")
+        if self.shared_lstm and self.enable_critic_lstm:
+            raise ValueError("hyper-parameters shared_lstm and enable_critic_lstm are both true; "
+                             "the critic either shares the actor's LSTM or has its own: set one false")
+
 
 @dataclasses.dataclass(frozen=True)
 class SACHyperparams(_Common):
@@ -96,7 +124,8 @@ class SACHyperparams(_Common):
     ent_coef: typing.Union[str, float] = "auto"
 
 
-HYPERPARAMS: dict[str, type[_Common]] = {"ppo": PPOHyperparams, "sac": SACHyperparams}
+HYPERPARAMS: dict[str, type[_Common]] = {"ppo": PPOHyperparams, "recurrent_ppo": RecurrentPPOHyperparams,
+                                         "sac": SACHyperparams}
 
 
 def _typed(key: str, value: Any, hint: Any) -> Any:

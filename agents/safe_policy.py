@@ -5,8 +5,8 @@ cannot accept one from a stranger. ``softgrasp export-policy`` turns a trusted z
 directory of two files:
 
 - ``policy.safetensors``: the policy's ``state_dict`` (safetensors: tensors only);
-- ``policy.json``: :data:`FORMAT` and :data:`FORMAT_VERSION`, the ``algorithm`` (``ppo`` or
-  ``sac``), the ``policy_class`` (an SB3 alias from :data:`POLICY_CLASSES`), the
+- ``policy.json``: :data:`FORMAT` and :data:`FORMAT_VERSION`, the ``algorithm`` (``ppo``,
+  ``recurrent_ppo`` or ``sac``), the ``policy_class`` (an SB3 alias from :data:`POLICY_CLASSES`), the
   ``policy_kwargs`` the policy was built with (JSON; the activation, optimizer and
   features-extractor classes by name, from an allow-list), the ``observation_space`` and ``action_space`` as JSON
   (:func:`space_to_json`), the run's observation wrappers (``observation``), ``env_id``,
@@ -35,7 +35,8 @@ FORMAT_VERSION = 1
 WEIGHTS = "policy.safetensors"
 CONFIG = "policy.json"
 #: algorithm -> the SB3 policy aliases a safe policy may name
-POLICY_CLASSES = {"ppo": ("MlpPolicy", "MultiInputPolicy"), "sac": ("MlpPolicy", "MultiInputPolicy")}
+POLICY_CLASSES = {"ppo": ("MlpPolicy", "MultiInputPolicy"), "recurrent_ppo": ("MlpLstmPolicy", "MultiInputLstmPolicy"),
+                  "sac": ("MlpPolicy", "MultiInputPolicy")}
 _REQUIRED = ("format", "format_version", "algorithm", "policy_class", "policy_kwargs", "observation_space",
              "action_space", "observation", "env_id", "name", "weights_sha256")  # fmt: skip
 
@@ -161,6 +162,17 @@ def kwargs_to_json(params: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def constructor_parameters(policy: Any) -> dict[str, Any]:
+    """The arguments that rebuild ``policy``: SB3's ``_get_constructor_parameters``, plus the
+    LSTM's for sb3-contrib's recurrent policies, which leave them out (read from the policy)."""
+    params = policy._get_constructor_parameters()
+    lstm = getattr(policy, "lstm_actor", None)
+    if lstm is not None:
+        params.update(lstm_hidden_size=lstm.hidden_size, n_lstm_layers=lstm.num_layers, shared_lstm=policy.shared_lstm,
+                      enable_critic_lstm=policy.enable_critic_lstm, lstm_kwargs=dict(policy.lstm_kwargs))
+    return params
+
+
 def kwargs_from_json(data: Any) -> dict[str, Any]:
     allowed = _class_arguments()
     if not isinstance(data, dict):
@@ -239,7 +251,7 @@ def export_policy(model: str | pathlib.Path, out: str | pathlib.Path, *, trust_p
         "format_version": FORMAT_VERSION,
         "algorithm": run["algo"],
         "policy_class": aliases[type(policy)],
-        "policy_kwargs": kwargs_to_json(policy._get_constructor_parameters()),
+        "policy_kwargs": kwargs_to_json(constructor_parameters(policy)),
         "observation_space": space_to_json(policy.observation_space),
         "action_space": space_to_json(policy.action_space),
         "observation": run["observation"],

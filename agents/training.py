@@ -45,9 +45,11 @@ N_CHECKPOINTS = 4
 
 
 def algorithms() -> dict[str, type]:
+    """The trainable algorithms by name (:data:`~softgrasp_gym.agents.hyperparams.HYPERPARAMS`'s keys)."""
+    from sb3_contrib import RecurrentPPO
     from stable_baselines3 import PPO, SAC
 
-    return {"ppo": PPO, "sac": SAC}
+    return {"ppo": PPO, "recurrent_ppo": RecurrentPPO, "sac": SAC}
 
 
 def check_env_id(env_id: str) -> None:
@@ -201,7 +203,7 @@ def train(
     """Train and save; returns the path of ``model.zip``.
 
     Args:
-        algo: ``"ppo"`` or ``"sac"``.
+        algo: ``"ppo"``, ``"recurrent_ppo"`` (sb3-contrib's ``RecurrentPPO``) or ``"sac"``.
         env_id: registered env id (``softgrasp/SlipHold-v0``).
         seed: the one seed of the run.
         out: run directory; refused if it already holds a ``model.zip``.

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every SlipHold-v2 leaderboard entry (leaderboards/specs/SlipHold-v2.yml, 200 episodes), in stages:
 #
-#   scripts/sliphold_v2_leaderboard.sh [baselines|winnable|trigger|lead|ppo|predictor|curves|tuned|sac|...]...   (WORKERS=2 in the environment)
+#   scripts/sliphold_v2_leaderboard.sh [baselines|winnable|trigger|lead|ppo|predictor|curves|tuned|sac|recurrent|...]...   (WORKERS=2 in the environment)
 #
 #   baselines  the fixed grips, the fragile-flag rule and the three privileged reactions, with
 #              their episode records
@@ -18,6 +18,9 @@
 #              tuned-curves the learning curves of those trained (20 episodes per evaluation)
 #   sac        SAC (agents/hyperparams/sac.yml: the tuned PPO's reward and budget, 100 000 steps), 5 seeds
 #              (group sac); sac-curves its learning curves
+#   recurrent  RecurrentPPO (agents/hyperparams/recurrent_ppo.yml: the tuned PPO with an LSTM, observing
+#              the latest IMU sample instead of the last 5), 5 seeds (group recurrent-ppo);
+#              recurrent-curves its learning curves
 #   constant   the fixed grips constant_grip:0.75 (the best of 0.25 / 0.5 / 0.75 on the sweep's
 #              development episodes) and constant_grip:0.25 (about the tuned learners' effort)
 #   reaction   each tuned seed's grip before and after the disturbance starts (scripts/grip_reaction.py)
@@ -45,7 +48,7 @@ DEV_EPISODES=60
 TUNED=(--hyperparams agents/hyperparams/sweeps/sliphold_v2_effort0-gsde.yml --timesteps 100000)
 TUNED_NAMES=(ppo-tuned ppo-tuned-predictor ppo-tuned-shaped)
 declare -A LABELS=([ppo-tuned]="PPO tuned" [ppo-tuned-predictor]="PPO tuned + predictor observation"
-                   [ppo-tuned-shaped]="PPO tuned + predictor reward" [sac]=SAC)
+                   [ppo-tuned-shaped]="PPO tuned + predictor reward" [sac]=SAC [recurrent-ppo]=RecurrentPPO)
 source scripts/train_and_enter.sh
 
 stage() {
@@ -72,6 +75,8 @@ stage() {
     tuned-curves) plot_curves docs/leaderboard/SlipHold-v2-learning-tuned.png "${TUNED_NAMES[@]}" ;;
     sac) EVAL_EPISODES=20 ALGO=sac train_and_enter sac sac ;;
     sac-curves) plot_curves docs/leaderboard/SlipHold-v2-learning-sac.png sac ;;
+    recurrent) EVAL_EPISODES=20 ALGO=recurrent_ppo train_and_enter recurrent-ppo recurrent-ppo ;;
+    recurrent-curves) plot_curves docs/leaderboard/SlipHold-v2-learning-recurrent.png recurrent-ppo ;;
     constant)  # the best fixed grip of the sweep's development episodes, and the one of the tuned learners' effort
       for grip in 0.75 0.25; do board --entry "constant_grip_$grip" --policy "constant_grip:$grip"; done ;;
     select)  # every tuned seed on the sweep's development episodes: the seed a user would pick, without the spec's
@@ -95,8 +100,9 @@ stage() {
       timed python scripts/grip_reaction.py --policies "${policies[@]}" --episodes 30 --seed 4242 \
         --out docs/leaderboard/SlipHold-v2-reaction.json ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
-            "tuned-predictor, tuned-shaped, tuned-curves, sac, sac-curves, constant, select or reaction" >&2; exit 2 ;;
+            "tuned-predictor, tuned-shaped, tuned-curves, sac, sac-curves, recurrent, recurrent-curves, constant, select" \
+            "or reaction" >&2; exit 2 ;;
   esac
 }
-if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves sac sac-curves constant select reaction; fi
+if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves sac sac-curves recurrent recurrent-curves constant select reaction; fi
 for s in "$@"; do stage "$s"; done

@@ -9,6 +9,7 @@ import sys
 
 from softgrasp_gym import render as render_cli
 from softgrasp_gym.agents.evaluation import BASELINES
+from softgrasp_gym.agents.hyperparams import HYPERPARAMS
 from softgrasp_gym.arguments import json_object, non_negative_float, positive_int, seed
 from softgrasp_gym.datasets import cli as dataset_cli
 from softgrasp_gym.grasp_pose import cli as grasp_pose_cli
@@ -40,7 +41,7 @@ def _parser() -> argparse.ArgumentParser:
 def _add_agent_parsers(sub) -> None:
     """``train``, ``evaluate``, ``export-policy`` and ``leaderboard`` (need the train extra when run)."""
     train = sub.add_parser("train", help="train an SB3 agent (hyper-parameters from agents/hyperparams/<algo>.yml)")
-    train.add_argument("--algo", required=True, choices=("ppo", "sac"))
+    train.add_argument("--algo", required=True, choices=sorted(HYPERPARAMS))
     train.add_argument("--env", required=True, help="env id, e.g. softgrasp/SlipHold-v0")
     seeds = train.add_mutually_exclusive_group()
     seeds.add_argument("--seed", type=seed, default=0, help="in [0, 2**32)")

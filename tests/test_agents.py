@@ -17,7 +17,14 @@ import softgrasp_gym  # noqa: E402, F401
 from softgrasp_gym import cli, leaderboard  # noqa: E402
 from softgrasp_gym.agents import MaxGrip, NoReaction, PredictorTrigger, RandomPolicy  # noqa: E402
 from softgrasp_gym.agents.evaluation import episode_seeds, evaluate, load_policy  # noqa: E402
-from softgrasp_gym.agents.hyperparams import HYPERPARAMS_DIR, PPOHyperparams, SACHyperparams, load_hyperparams  # noqa: E402
+from softgrasp_gym.agents.hyperparams import (  # noqa: E402
+    HYPERPARAMS_DIR,
+    PPOHyperparams,
+    RecurrentPPOHyperparams,
+    SACHyperparams,
+    load_hyperparams,
+    parse,
+)
 from softgrasp_gym.wrappers import FailurePredictorObservation  # noqa: E402
 
 ENV_ID = "softgrasp/SlipHold-v0"
@@ -72,7 +79,7 @@ def test_shipped_hyperparams_parse_into_typed_objects():
     assert isinstance(load_hyperparams("sac", ENV_ID), SACHyperparams)
 
 
-SHIPPED_HYPERPARAMS = [("ppo", "ppo.yml"), ("sac", "sac.yml")] + [
+SHIPPED_HYPERPARAMS = [("ppo", "ppo.yml"), ("recurrent_ppo", "recurrent_ppo.yml"), ("sac", "sac.yml")] + [
     ("ppo", f"sweeps/{path.name}") for path in sorted((HYPERPARAMS_DIR / "sweeps").glob("*.yml"))
 ]
 
@@ -94,6 +101,48 @@ def test_the_sac_config_of_sliphold_v2_trains_on_the_tuned_reward():
     tuned = load_hyperparams("ppo", "softgrasp/SlipHold-v2", HYPERPARAMS_DIR / "sweeps/sliphold_v2_effort0-gsde.yml")
     assert sac.reward_weights == tuned.reward_weights == {"effort": 0.0}
     assert sac.imu_window == tuned.imu_window and sac.n_timesteps == 100_000
+
+
+def test_the_recurrent_config_of_sliphold_v2_is_the_tuned_ppo_with_an_lstm_for_memory():
+    recurrent = load_hyperparams("recurrent_ppo", "softgrasp/SlipHold-v2")
+    tuned = load_hyperparams("ppo", "softgrasp/SlipHold-v2", HYPERPARAMS_DIR / "sweeps/sliphold_v2_effort0-gsde.yml")
+    assert isinstance(recurrent, RecurrentPPOHyperparams) and recurrent.policy == "MultiInputLstmPolicy"
+    assert recurrent.imu_window == 1 and tuned.imu_window == 5  # the LSTM instead of the frame stack
+    shared = ("reward_weights", "use_sde", "log_std_init", "n_envs", "n_steps", "batch_size", "n_epochs", "learning_rate",
+              "net_arch")
+    assert {k: getattr(recurrent, k) for k in shared} == {k: getattr(tuned, k) for k in shared}
+    policy_kwargs = recurrent.algorithm_kwargs()["policy_kwargs"]
+    assert policy_kwargs["lstm_hidden_size"] == 64 and policy_kwargs["enable_critic_lstm"] is True
+    assert "lstm_hidden_size" not in recurrent.algorithm_kwargs()
+
+
+@pytest.mark.parametrize(
+    ("entries", "message"),
+    [
+        ({"shared_lstm": True}, "shared_lstm and enable_critic_lstm are both true"),
+        ({"lstm_hidden_size": 0}, "lstm_hidden_size must be >= 1, got 0"),
+        ({"n_lstm_layers": 0}, "n_lstm_layers must be >= 1, got 0"),
+        ({"lstm_hidden_size": 8.5}, "lstm_hidden_size: 8.5 is not a int"),
+    ],
+)
+def test_bad_recurrent_hyperparams_are_clear_errors(entries, message):
+    with pytest.raises(ValueError, match=message):
+        parse("recurrent_ppo", entries)
+
+
+def test_recurrent_ppo_trains_and_records_its_lstm(tmp_path):
+    from sb3_contrib import RecurrentPPO
+
+    from softgrasp_gym.agents.training import train
+
+    hp = tmp_path / "hp.yml"
+    hp.write_text(f"{ENV_ID}: {{n_envs: 2, imu_window: 1, n_steps: 32, batch_size: 32, n_epochs: 1, lstm_hidden_size: 8}}\n")
+    model = train("recurrent_ppo", ENV_ID, 0, tmp_path / "run", timesteps=64, hyperparams_path=hp, eval_episodes=1,
+                  progress_bar=False, log=lambda _: None)
+    record = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert record["algo"] == "recurrent_ppo" and record["status"] == "done"
+    assert record["hyperparams"]["policy"] == "MultiInputLstmPolicy"
+    assert RecurrentPPO.load(model, device="cpu").policy.lstm_actor.hidden_size == 8
 
 
 def test_subprocess_training_envs_step_as_the_in_process_ones(slip_net):

@@ -23,7 +23,7 @@ from stable_baselines3 import PPO  # noqa: E402
 import softgrasp_gym  # noqa: E402, F401
 from softgrasp_gym import cli  # noqa: E402
 from softgrasp_gym.agents import safe_policy  # noqa: E402
-from softgrasp_gym.agents.evaluation import evaluate, load_policy  # noqa: E402
+from softgrasp_gym.agents.evaluation import evaluate, load_policy, run_episodes  # noqa: E402
 from softgrasp_gym.agents.training import ObservationSetup  # noqa: E402
 
 ENV_ID = "softgrasp/SlipHold-v0"
@@ -221,3 +221,71 @@ def test_a_sac_policy_round_trips(tmp_path):
     space.seed(1)
     batch = {key: np.stack([space[key].sample() for _ in range(16)]) for key in space.spaces}
     np.testing.assert_array_equal(policy.predict(batch, deterministic=True)[0], model.predict(batch, deterministic=True)[0])
+
+
+# -- recurrent policies (sb3-contrib RecurrentPPO) ------------------------------------------
+@pytest.fixture(scope="module")
+def recurrent_run(tmp_path_factory):
+    """An untrained RecurrentPPO run, LSTM and heads randomised so that the state matters."""
+    from sb3_contrib import RecurrentPPO
+
+    directory = tmp_path_factory.mktemp("runs") / "lstm-tiny"
+    directory.mkdir()
+    setup = ObservationSetup(imu_window=1)
+    venv = setup.make_vec(ENV_ID, 1, 0, {})
+    model = RecurrentPPO("MultiInputLstmPolicy", venv, seed=0, device="cpu", n_steps=64, batch_size=64,
+                         policy_kwargs={"net_arch": [16], "lstm_hidden_size": 12, "n_lstm_layers": 2,
+                                        "enable_critic_lstm": False})
+    with torch.no_grad():
+        for parameter in model.policy.parameters():
+            parameter.normal_(0.0, 0.2, generator=torch.Generator().manual_seed(parameter.numel()))
+    model.save(directory / "model.zip")
+    venv.close()
+    record = {"algo": "recurrent_ppo", "env_id": ENV_ID, "env_options": {}, "seed": 0,
+              "observation": {"imu_window": 1, "predictor": None}}
+    (directory / "run.json").write_text(json.dumps(record))
+    return directory
+
+
+def _rollout(policy, seed, carry_state):
+    """One SlipHold-v0 episode's return, the LSTM state carried between steps or reset each step."""
+    env = ObservationSetup(imu_window=1).wrap(gym.make(ENV_ID))
+    obs, _ = env.reset(seed=seed)
+    state, start, total, done = None, True, 0.0, False
+    while not done:
+        action, state = policy.predict({k: v[None] for k, v in obs.items()}, state, np.array([start]), deterministic=True)
+        obs, reward, terminated, truncated, _ = env.step(action[0])
+        total, done, start = total + float(reward), terminated or truncated, not carry_state
+    env.close()
+    return total
+
+
+def test_a_recurrent_policy_exports_with_its_lstm_and_is_evaluated_with_its_state_carried(recurrent_run, tmp_path):
+    out = tmp_path / "lstm-tiny"
+    with pytest.warns(UserWarning, match="unpickles code"):
+        safe_policy.export_policy(recurrent_run / "model.zip", out, trust_pickle=True)
+    config = json.loads((out / "policy.json").read_text())
+    assert config["algorithm"] == "recurrent_ppo" and config["policy_class"] == "MultiInputLstmPolicy"
+    assert {k: config["policy_kwargs"][k] for k in ("lstm_hidden_size", "n_lstm_layers", "shared_lstm",
+                                                    "enable_critic_lstm")} == {
+        "lstm_hidden_size": 12, "n_lstm_layers": 2, "shared_lstm": False, "enable_critic_lstm": False}
+    with pytest.warns(UserWarning):
+        zipped = load_policy(str(recurrent_run / "model.zip"), ENV_ID, {}, trust_pickle=True)
+    safe = load_policy(str(out), ENV_ID, {})
+    # the same actions over a sequence, the state carried
+    space = zipped.policy.observation_space
+    space.seed(0)
+    states = [None, None]
+    for step in range(5):
+        batch = {key: np.stack([space[key].sample() for _ in range(3)]) for key in space.spaces}
+        starts = np.array([step == 0] * 3)
+        (a, states[0]), (b, states[1]) = (p.policy.predict(batch, s, starts, deterministic=True)
+                                          for p, s in zip((zipped, safe), states))
+        np.testing.assert_array_equal(a, b)
+    # evaluation carries the state within an episode: its return is the carried rollout's, not the reset one's
+    seed = 3  # a sturdy object, held without a scenario: the whole hold is played
+    carried, reset = _rollout(safe.policy, seed, True), _rollout(safe.policy, seed, False)
+    assert carried != reset  # the state changes what the policy does
+    record = run_episodes(safe, ENV_ID, {}, [seed])[0]
+    assert record["length"] > 100 and record["return"] == carried
+    assert run_episodes(zipped, ENV_ID, {}, [seed])[0]["return"] == carried
