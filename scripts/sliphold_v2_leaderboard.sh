@@ -5,7 +5,8 @@
 #
 #   baselines  the fixed grips, the fragile-flag rule and the three privileged reactions, with
 #              their episode records
-#   winnable   the episodes none of them wins (scripts/winnable_episodes.py)
+#   winnable   the episodes none of them wins (scripts/winnable_episodes.py), and whether a fixed grip
+#              between the nominal and the full squeeze (0.1-0.9) wins any of them
 #   trigger    PredictorTrigger with the v1 GRU
 #   lead       that GRU's warning on the nominal grip's episodes (scripts/trigger_lead.py)
 #   ppo        PPO, 5 training seeds at agents/hyperparams/ppo.yml's budget, each exported as a
@@ -59,7 +60,7 @@ stage() {
       done ;;
     winnable) timed python scripts/winnable_episodes.py --task SlipHold-v2 --entries no_reaction max_grip fragile_flag \
                 privileged_disturbance privileged_disturbance_late privileged_slip_onset \
-                --out docs/leaderboard/SlipHold-v2-winnable.json ;;
+                --try-grips 0.1 0.2 0.3 0.4 0.5 0.6 0.7 0.8 0.9 --out docs/leaderboard/SlipHold-v2-winnable.json ;;
     trigger) board --entry predictor_trigger_v1 --policy predictor_trigger --predictor "$PREDICTOR" ;;
     lead) timed python scripts/trigger_lead.py --task SlipHold-v2 --predictor "$PREDICTOR" \
             --out docs/leaderboard/SlipHold-v2-trigger-lead.json ;;

@@ -8,6 +8,10 @@ episode by episode (from their ``<entry>.episodes.jsonl``, ``leaderboard run --e
 Every entry must have played the same seeds. The report gives the episodes won by at least one
 entry (with a 95 % Wilson interval), each entry's wins that no other entry has, and every
 episode that none wins (seed, object, scenario, fragile, how each entry lost it).
+
+``--try-grips 0.1 0.2 ...`` then plays each of those episodes again at every fixed grip listed
+(``constant_grip:G``, on the spec's env and options) and adds their outcomes: whether a grip
+between the entries' would have won it.
 """
 
 from __future__ import annotations
@@ -51,16 +55,37 @@ def report(records: dict[str, list[dict]]) -> dict:
             "only_this_entry_wins": only, "won_by_no_entry": unwon}  # fmt: skip
 
 
+def try_grips(task: str, root: pathlib.Path, unwon: list[dict], grips: list[float]) -> None:
+    """Add each fixed grip's outcome to every unwon episode's ``outcomes`` (played on the spec)."""
+    from softgrasp_gym.agents.evaluation import load_policy, run_episodes
+    from softgrasp_gym.leaderboard import load_spec
+
+    spec = load_spec(task, root)
+    seeds = [episode["seed"] for episode in unwon]
+    for grip in grips:
+        policy = f"constant_grip:{grip:g}"
+        records = run_episodes(load_policy(policy, spec.env_id, spec.options), spec.env_id, spec.options, seeds)
+        for episode, record in zip(unwon, records):
+            episode["outcomes"][policy] = outcome(record)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--task", required=True)
     parser.add_argument("--entries", nargs="+", required=True)
     parser.add_argument("--root", type=pathlib.Path, default=pathlib.Path("leaderboards"))
     parser.add_argument("--out", type=pathlib.Path, required=True)
+    parser.add_argument("--try-grips", type=float, nargs="+", default=[], metavar="G",
+                        help="fixed grips in [-1, 1] to play the unwon episodes at")
     args = parser.parse_args()
     folder = args.root / "results" / args.task
     doc = {"task": args.task, "entries": args.entries, "commit": git_commit(),
            **report({entry: load_records(folder, entry) for entry in args.entries})}  # fmt: skip
+    if args.try_grips:
+        try_grips(args.task, args.root, doc["won_by_no_entry"], args.try_grips)
+        won = [e for e in doc["won_by_no_entry"] if "held" in e["outcomes"].values()]
+        doc["tried_grips"] = args.try_grips
+        doc["won_by_a_tried_grip"] = {"k": len(won), "of": len(doc["won_by_no_entry"])}
     atomic_write_text(args.out, json.dumps(doc, indent=1) + "\n")
     print(json.dumps({k: v for k, v in doc.items() if k != "won_by_no_entry"}, indent=1))
     print(f"{len(doc['won_by_no_entry'])} episodes won by no entry; wrote {args.out}")
