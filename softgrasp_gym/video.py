@@ -227,14 +227,15 @@ def record_episode(
 
 
 class _Predictor:
-    """An SB3-style ``predict`` policy as a function of one observation."""
+    """An SB3-style ``predict`` policy as a function of one observation (a recurrent
+    policy's state carried from step to step)."""
 
     def __init__(self, policy) -> None:
-        self.policy, self.first = policy, True
+        self.policy, self.first, self.state = policy, True, None
 
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         batch = {key: value[None] for key, value in obs.items()}
-        action, _ = self.policy.predict(batch, None, np.array([self.first]), deterministic=True)
+        action, self.state = self.policy.predict(batch, self.state, np.array([self.first]), deterministic=True)
         self.first = False
         return action[0]
 
