@@ -21,7 +21,8 @@
 #              (group sac); sac-curves its learning curves
 #   recurrent  RecurrentPPO (agents/hyperparams/recurrent_ppo.yml: the tuned PPO with an LSTM, observing
 #              the latest IMU sample instead of the last 5), 5 seeds (group recurrent-ppo);
-#              recurrent-curves its learning curves
+#              recurrent-curves its learning curves; recurrent-reaction its seeds' grip before and
+#              after the disturbance starts (as reaction)
 #   constant   the fixed grips constant_grip:0.75 (the best of 0.25 / 0.5 / 0.75 on the sweep's
 #              development episodes) and constant_grip:0.25 (about the tuned learners' effort)
 #   reaction   each tuned seed's grip before and after the disturbance starts (scripts/grip_reaction.py)
@@ -78,6 +79,9 @@ stage() {
     sac-curves) plot_curves docs/leaderboard/SlipHold-v2-learning-sac.png sac ;;
     recurrent) EVAL_EPISODES=20 ALGO=recurrent_ppo train_and_enter recurrent-ppo recurrent-ppo ;;
     recurrent-curves) plot_curves docs/leaderboard/SlipHold-v2-learning-recurrent.png recurrent-ppo ;;
+    recurrent-reaction)
+      timed python scripts/grip_reaction.py --policies privileged_disturbance "${SEEDS[@]/#/$RUNS/safe/recurrent-ppo-seed}" \
+        --episodes 30 --seed 4242 --out docs/leaderboard/SlipHold-v2-reaction-recurrent.json ;;
     constant)  # the best fixed grip of the sweep's development episodes, and the one of the tuned learners' effort
       for grip in 0.75 0.25; do board --entry "constant_grip_$grip" --policy "constant_grip:$grip"; done ;;
     select)  # every tuned seed on the sweep's development episodes: the seed a user would pick, without the spec's
@@ -101,9 +105,9 @@ stage() {
       timed python scripts/grip_reaction.py --policies "${policies[@]}" --episodes 30 --seed 4242 \
         --out docs/leaderboard/SlipHold-v2-reaction.json ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
-            "tuned-predictor, tuned-shaped, tuned-curves, sac, sac-curves, recurrent, recurrent-curves, constant, select" \
-            "or reaction" >&2; exit 2 ;;
+            "tuned-predictor, tuned-shaped, tuned-curves, sac, sac-curves, recurrent, recurrent-curves, recurrent-reaction," \
+            "constant, select or reaction" >&2; exit 2 ;;
   esac
 }
-if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves sac sac-curves recurrent recurrent-curves constant select reaction; fi
+if [ $# -eq 0 ]; then set -- baselines winnable trigger lead ppo predictor curves tuned tuned-predictor tuned-shaped tuned-curves sac sac-curves recurrent recurrent-curves recurrent-reaction constant select reaction; fi
 for s in "$@"; do stage "$s"; done
