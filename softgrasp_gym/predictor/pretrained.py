@@ -46,6 +46,7 @@ PRETRAINED: dict[str, str] = {
     "mixed-arapi16-v2-classifier": "SoftHand and RBO hand merged, arapi16 glove, physics v2: Arapi 2020 whole-trial classifier",
     "softhand-arapi16-v2-predictor": "SoftHand, arapi16 glove, physics v2: Arapi 2020 per-step failure predictor (CNN + LSTM)",
     "rbo-arapi16-v2-predictor": "RBO hand, arapi16 glove, physics v2: Arapi 2020 per-step failure predictor (CNN + LSTM)",
+    "mixed-arapi16-v2-predictor": "SoftHand and RBO hand merged, arapi16 glove, physics v2: Arapi 2020 per-step failure predictor",
 }
 
 #: name -> sha256 of its shipped ``model.safetensors`` (update with the weights, never from the files).
@@ -72,6 +73,7 @@ PRETRAINED_SHA256: dict[str, str] = {
     "mixed-arapi16-v2-classifier": "10da3a73f8808d979af05d079b3ec62c53f7477b17644f35fd43dea3bd07b4fb",
     "softhand-arapi16-v2-predictor": "ab6ba1bb7d8990ecce0bcec120e987360196112bf89cc366ea0920a8bb60598d",
     "rbo-arapi16-v2-predictor": "bb7afd922c87cee72626a430915656e8ffa3c5a54f3f28c86a488986a67794ad",
+    "mixed-arapi16-v2-predictor": "704691ab3b3ee169b738e180a730243058a4464d71cafbecb0802149d1958972",
 }
 
 
