@@ -26,8 +26,8 @@
 #   constant   the fixed grips constant_grip:0.75 (the best of 0.25 / 0.5 / 0.75 on the sweep's
 #              development episodes) and constant_grip:0.25 (about the tuned learners' effort)
 #   reaction   each tuned seed's grip before and after the disturbance starts (scripts/grip_reaction.py)
-#   select     every tuned seed on the sweep's 60 development episodes (root seed 31337), so that
-#              a seed can be chosen without looking at the spec's episodes
+#   select     every tuned and RecurrentPPO seed on the sweep's 60 development episodes (root seed
+#              31337), so that a seed can be chosen without looking at the spec's episodes
 #
 # Run it from a clean checkout (scripts/provenance.sh refuses a dirty tree); runs go to
 # out/v2-runs/ (not committed). Copy leaderboards/results/SlipHold-v2/ (its COMMAND file logs
@@ -86,7 +86,7 @@ stage() {
       for grip in 0.75 0.25; do board --entry "constant_grip_$grip" --policy "constant_grip:$grip"; done ;;
     select)  # every tuned seed on the sweep's development episodes: the seed a user would pick, without the spec's
       mkdir -p docs/leaderboard/selection
-      for name in "${TUNED_NAMES[@]}"; do
+      for name in "${TUNED_NAMES[@]}" recurrent-ppo; do
         [ -d "$RUNS/$name" ] || continue
         for seed in "${SEEDS[@]}"; do
           out="docs/leaderboard/selection/$name-seed$seed.json"
