@@ -96,7 +96,7 @@ stage() {
         wait
       done
       timed python scripts/sweep_results.py --results docs/leaderboard/selection \
-        --title "SlipHold-v2 tuned PPO seeds" --out docs/leaderboard/selection/RESULTS.md ;;
+        --title "SlipHold-v2 tuned PPO and RecurrentPPO seeds" --out docs/leaderboard/selection/RESULTS.md ;;
     reaction)  # does a tuned seed react to the disturbance? (30 development episodes; the privileged reaction as control)
       local policies=(privileged_disturbance)
       for name in "${TUNED_NAMES[@]}"; do
