@@ -5,36 +5,37 @@ interval and p-value, as a Markdown table.
     python scripts/group_comparison.py --task SlipHold-v0 --groups ppo-tuned ppo-tuned+predictor \
         ppo-tuned+predictor-reward [--metric success_rate] [--out docs/leaderboard/SlipHold-v0-groups.md]
 
-Reads ``leaderboards/results/<task>/*.json`` (the entries' ``group`` field and the metric's
-``value``); a group with fewer than two entries has no interval and is refused.
+Reads ``leaderboards/results/<task>/*.json`` through the leaderboard's loader (the entries'
+``group`` field and the metric's ``value``); a group with fewer than two entries has no
+interval and is refused.
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
-import json
 import pathlib
 
 import numpy as np
 from scipy import stats
 
-RESULTS = pathlib.Path("leaderboards/results")
-
+from softgrasp_gym.io import atomic_write_text
+from softgrasp_gym.leaderboard import load_tables
 
 def group_values(task: str, metric: str) -> dict[str, list[float]]:
-    """group -> the values of ``metric`` of its entries, in the order of the entries' names."""
-    folder = RESULTS / task
-    if not folder.is_dir():
-        raise SystemExit(f"no results folder {folder}")
+    """group -> the values of ``metric`` of its entries (validated by the leaderboard's loader),
+    in the order of the entries' names; entries where the metric is n/a are left out."""
+    table = next((t for t in load_tables() if t.spec.task == task), None)
+    if table is None:
+        raise SystemExit(f"no leaderboard task {task!r} under leaderboards/specs")
+    names = [m.name for m in table.spec.metrics]
+    if metric not in names:
+        raise SystemExit(f"{task}: no metric {metric!r}; it has {names}")
     groups: dict[str, list[float]] = {}
-    for path in sorted(folder.glob("*.json")):
-        result = json.loads(path.read_text())
-        if result.get("group") is None:
-            continue
-        if metric not in result["metrics"]:
-            raise SystemExit(f"{path}: no metric {metric!r}; it has {sorted(result['metrics'])}")
-        groups.setdefault(result["group"], []).append(float(result["metrics"][metric]["value"]))
+    for doc in sorted(table.docs, key=lambda d: d["entry"]):
+        value = doc["metrics"][metric]["value"]
+        if doc["group"] is not None and value is not None:
+            groups.setdefault(doc["group"], []).append(float(value))
     return groups
 
 
@@ -83,8 +84,7 @@ def main() -> None:
     text = table(args.task, args.groups, args.metric)
     print(text, end="")
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text)
+        atomic_write_text(args.out, text)
 
 
 if __name__ == "__main__":

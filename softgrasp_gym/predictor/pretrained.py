@@ -40,7 +40,7 @@ PRETRAINED: dict[str, str] = {
     "softhand-arapi16-v1-predictor": "SoftHand, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor (CNN + LSTM)",
     "rbo-arapi16-v1-predictor": "RBO hand, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor (CNN + LSTM)",
     "mixed-arapi16-v1-predictor": "SoftHand and RBO hand merged, arapi16 glove, physics v1: Arapi 2020 per-step failure predictor",
-    # physics v2: Arapi 2020's classifier for paper 1's three columns, its predictor for two (200 training trials per hand)
+    # physics v2: Arapi 2020's classifier and predictor for paper 1's three columns (200 training trials per hand)
     "softhand-arapi16-v2-classifier": "SoftHand, arapi16 glove, physics v2: Arapi 2020 whole-trial success/failure classifier",
     "rbo-arapi16-v2-classifier": "RBO hand, arapi16 glove, physics v2: Arapi 2020 whole-trial success/failure classifier",
     "mixed-arapi16-v2-classifier": "SoftHand and RBO hand merged, arapi16 glove, physics v2: Arapi 2020 whole-trial classifier",
