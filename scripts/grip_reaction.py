@@ -1,4 +1,4 @@
-"""Does a SlipHold-v2 policy react to the disturbance, or hold a grip it picks at the hand-over?
+"""Does a SlipHold-v2 (or -v3) policy react to the disturbance, or hold a grip it picks at the hand-over?
 
 Plays each ``--policies`` entry (a safe policy directory or a baseline name) on ``--episodes``
 development episodes (root ``--seed``, never the leaderboard spec's) and compares, per
@@ -27,7 +27,7 @@ import softgrasp_gym  # noqa: F401
 from softgrasp_gym.agents.evaluation import episode_seeds, load_policy
 from softgrasp_gym.tasks.slip_hold_v2 import disturbance_start
 
-ENV_ID = "softgrasp/SlipHold-v2"
+ENV_IDS = ("softgrasp/SlipHold-v2", "softgrasp/SlipHold-v3")  # the tasks with a disturbance clock
 BEFORE = (-1.0, 0.0)  # s around the disturbance start
 AFTER = (0.3, 1.3)
 
@@ -88,14 +88,15 @@ def main() -> None:
     parser.add_argument("--policies", nargs="+", required=True)
     parser.add_argument("--episodes", type=int, default=30)
     parser.add_argument("--seed", type=int, default=4242, help="root of the development episodes")
+    parser.add_argument("--env", default=ENV_IDS[0], choices=ENV_IDS)
     parser.add_argument("--out", type=pathlib.Path, required=True)
     args = parser.parse_args()
     if args.episodes < 2:
         parser.error(f"--episodes must be >= 2 for an interval, got {args.episodes}")
-    results = {"env_id": ENV_ID, "root_seed": args.seed, "before_s": BEFORE, "after_s": AFTER, "policies": {}}
+    results = {"env_id": args.env, "root_seed": args.seed, "before_s": BEFORE, "after_s": AFTER, "policies": {}}
     for spec in args.policies:
-        loaded = load_policy(spec, ENV_ID, {})
-        env = loaded.setup.wrap(gym.make(ENV_ID, **loaded.env_options({})))
+        loaded = load_policy(spec, args.env, {})
+        env = loaded.setup.wrap(gym.make(args.env, **loaded.env_options({})))
         try:
             records = [episode(loaded, env, seed) for seed in tqdm(episode_seeds(args.seed, args.episodes), desc=spec)]
         finally:

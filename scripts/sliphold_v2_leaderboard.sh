@@ -3,6 +3,10 @@
 #
 #   scripts/sliphold_v2_leaderboard.sh [baselines|winnable|trigger|lead|ppo|predictor|curves|tuned|sac|recurrent|...]...   (WORKERS=2 in the environment)
 #
+# TASK=SlipHold-v3 runs the same stages on SlipHold-v3 (the same task on physics v2: spec
+# leaderboards/specs/SlipHold-v3.yml), with the v2 GRU (softhand-averta17-v2-gru1) wherever
+# SlipHold-v2's stages use the v1 one; its runs go to out/v3-runs/.
+#
 #   baselines  the fixed grips, the fragile-flag rule and the three privileged reactions, with
 #              their episode records
 #   winnable   the episodes none of them wins (scripts/winnable_episodes.py), and whether a fixed grip
@@ -30,18 +34,22 @@
 #              31337), so that a seed can be chosen without looking at the spec's episodes
 #
 # Run it from a clean checkout (scripts/provenance.sh refuses a dirty tree); runs go to
-# out/v2-runs/ (not committed). Copy leaderboards/results/SlipHold-v2/ (its COMMAND file logs
+# out/v2-runs/ (SlipHold-v3: out/v3-runs/; not committed). Copy leaderboards/results/$TASK/ (its COMMAND file logs
 # every command) and docs/leaderboard/ into the repository and render the tables there:
 # python -m softgrasp_gym.cli leaderboard render --html leaderboards/site
 set -euo pipefail
 cd "$(dirname "$0")/.."
-LOG=leaderboards/results/SlipHold-v2/COMMAND
+TASK=${TASK:-SlipHold-v2}
+case $TASK in  # each task's GRU: trained on the physics its env runs
+  SlipHold-v2) PREDICTOR=softhand-averta17-v1-gru1 TRIGGER_ENTRY=predictor_trigger_v1 SELECTION=docs/leaderboard/selection ;;
+  SlipHold-v3) PREDICTOR=softhand-averta17-v2-gru1 TRIGGER_ENTRY=predictor_trigger_v2 SELECTION=docs/leaderboard/SlipHold-v3-selection ;;
+  *) echo "unknown TASK $TASK; expected SlipHold-v2 or SlipHold-v3" >&2; exit 2 ;;
+esac
+LOG=leaderboards/results/$TASK/COMMAND
 source scripts/provenance.sh
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=1
-TASK=SlipHold-v2
 WORKERS=${WORKERS:-2}
-PREDICTOR=softhand-averta17-v1-gru1
-RUNS=out/v2-runs
+RUNS=out/${TASK#SlipHold-}-runs
 SEEDS=(0 1 2 3 4)
 EVAL_EPISODES=5
 DEV_SEED=31337  # the development episodes of scripts/sliphold_v2_sweep.sh
@@ -59,51 +67,51 @@ stage() {
       for policy in no_reaction max_grip fragile_flag privileged_disturbance privileged_disturbance_late privileged_slip_onset; do
         board --entry "$policy" --policy "$policy" --episode-records
       done ;;
-    winnable) timed python scripts/winnable_episodes.py --task SlipHold-v2 --entries no_reaction max_grip fragile_flag \
+    winnable) timed python scripts/winnable_episodes.py --task "$TASK" --entries no_reaction max_grip fragile_flag \
                 privileged_disturbance privileged_disturbance_late privileged_slip_onset \
-                --try-grips 0.1 0.2 0.3 0.4 0.5 0.6 0.7 0.8 0.9 --out docs/leaderboard/SlipHold-v2-winnable.json ;;
-    trigger) board --entry predictor_trigger_v1 --policy predictor_trigger --predictor "$PREDICTOR" ;;
-    lead) timed python scripts/trigger_lead.py --task SlipHold-v2 --predictor "$PREDICTOR" \
-            --out docs/leaderboard/SlipHold-v2-trigger-lead.json ;;
+                --try-grips 0.1 0.2 0.3 0.4 0.5 0.6 0.7 0.8 0.9 --out docs/leaderboard/$TASK-winnable.json ;;
+    trigger) board --entry "$TRIGGER_ENTRY" --policy predictor_trigger --predictor "$PREDICTOR" ;;
+    lead) timed python scripts/trigger_lead.py --task "$TASK" --predictor "$PREDICTOR" \
+            --out docs/leaderboard/$TASK-trigger-lead.json ;;
     ppo) train_and_enter ppo ppo ;;
     predictor) train_and_enter ppo-predictor ppo+predictor --predictor-observation "$PREDICTOR" ;;
     curves) timed python scripts/learning_curves.py --runs "$RUNS/ppo" "$RUNS/ppo-predictor" \
-              --labels PPO "PPO + predictor" --out docs/leaderboard/SlipHold-v2-learning.png ;;
+              --labels PPO "PPO + predictor" --out docs/leaderboard/$TASK-learning.png ;;
     tuned) EVAL_EPISODES=20 train_and_enter ppo-tuned ppo-tuned "${TUNED[@]}" ;;
     tuned-predictor) EVAL_EPISODES=20 train_and_enter ppo-tuned-predictor ppo-tuned+predictor "${TUNED[@]}" \
                        --predictor-observation "$PREDICTOR" ;;
     tuned-shaped) EVAL_EPISODES=20 train_and_enter ppo-tuned-shaped ppo-tuned+predictor-reward "${TUNED[@]}" \
                     --predictor-reward "$PREDICTOR" ;;
-    tuned-curves) plot_curves docs/leaderboard/SlipHold-v2-learning-tuned.png "${TUNED_NAMES[@]}" ;;
+    tuned-curves) plot_curves docs/leaderboard/$TASK-learning-tuned.png "${TUNED_NAMES[@]}" ;;
     sac) EVAL_EPISODES=20 ALGO=sac train_and_enter sac sac ;;
-    sac-curves) plot_curves docs/leaderboard/SlipHold-v2-learning-sac.png sac ;;
+    sac-curves) plot_curves docs/leaderboard/$TASK-learning-sac.png sac ;;
     recurrent) EVAL_EPISODES=20 ALGO=recurrent_ppo train_and_enter recurrent-ppo recurrent-ppo ;;
-    recurrent-curves) plot_curves docs/leaderboard/SlipHold-v2-learning-recurrent.png recurrent-ppo ;;
+    recurrent-curves) plot_curves docs/leaderboard/$TASK-learning-recurrent.png recurrent-ppo ;;
     recurrent-reaction)
       timed python scripts/grip_reaction.py --policies privileged_disturbance "${SEEDS[@]/#/$RUNS/safe/recurrent-ppo-seed}" \
-        --episodes 30 --seed 4242 --out docs/leaderboard/SlipHold-v2-reaction-recurrent.json ;;
+        --episodes 30 --seed 4242 --env "softgrasp/$TASK" --out docs/leaderboard/$TASK-reaction-recurrent.json ;;
     constant)  # the best fixed grip of the sweep's development episodes, and the one of the tuned learners' effort
       for grip in 0.75 0.25; do board --entry "constant_grip_$grip" --policy "constant_grip:$grip"; done ;;
     select)  # every tuned seed on the sweep's development episodes: the seed a user would pick, without the spec's
-      mkdir -p docs/leaderboard/selection
+      mkdir -p "$SELECTION"
       for name in "${TUNED_NAMES[@]}" recurrent-ppo; do
         [ -d "$RUNS/$name" ] || continue
         for seed in "${SEEDS[@]}"; do
-          out="docs/leaderboard/selection/$name-seed$seed.json"
-          [ -f "$out" ] || sg evaluate --policy "$RUNS/safe/$name-seed$seed" --env softgrasp/SlipHold-v2 \
+          out="$SELECTION/$name-seed$seed.json"
+          [ -f "$out" ] || sg evaluate --policy "$RUNS/safe/$name-seed$seed" --env "softgrasp/$TASK" \
             --episodes "$DEV_EPISODES" --seed "$DEV_SEED" --out "$out" &
         done
         wait
       done
-      timed python scripts/sweep_results.py --results docs/leaderboard/selection \
-        --title "SlipHold-v2 tuned PPO and RecurrentPPO seeds" --out docs/leaderboard/selection/RESULTS.md ;;
+      timed python scripts/sweep_results.py --results "$SELECTION" \
+        --title "$TASK tuned PPO and RecurrentPPO seeds" --out "$SELECTION/RESULTS.md" ;;
     reaction)  # does a tuned seed react to the disturbance? (30 development episodes; the privileged reaction as control)
       local policies=(privileged_disturbance)
       for name in "${TUNED_NAMES[@]}"; do
         for seed in "${SEEDS[@]}"; do [ -d "$RUNS/safe/$name-seed$seed" ] && policies+=("$RUNS/safe/$name-seed$seed"); done
       done
-      timed python scripts/grip_reaction.py --policies "${policies[@]}" --episodes 30 --seed 4242 \
-        --out docs/leaderboard/SlipHold-v2-reaction.json ;;
+      timed python scripts/grip_reaction.py --policies "${policies[@]}" --episodes 30 --seed 4242 --env "softgrasp/$TASK" \
+        --out docs/leaderboard/$TASK-reaction.json ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
             "tuned-predictor, tuned-shaped, tuned-curves, sac, sac-curves, recurrent, recurrent-curves, recurrent-reaction," \
             "constant, select or reaction" >&2; exit 2 ;;

@@ -303,7 +303,7 @@ def test_observations_are_finite_and_in_space(env_id, options, extra):
     layout = options["imu_layout"]
     n_imu = LAYOUTS[layout]
     window = extra.get("imu_window", env.unwrapped.options.imu_window)  # the task's default, or the option
-    assert window == extra.get("imu_window", 70 if env_id == "softgrasp/SlipHold-v2" else 35)
+    assert window == extra.get("imu_window", 70 if env_id in ("softgrasp/SlipHold-v2", "softgrasp/SlipHold-v3") else 35)
     if layout in SIGNALS:
         assert n_imu * 6 == SIGNALS[layout]
     assert space["imu"].shape == (window, n_imu, 6)

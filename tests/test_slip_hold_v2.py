@@ -14,6 +14,7 @@ import softgrasp_gym  # noqa: E402, F401
 from softgrasp_gym.agents import baselines  # noqa: E402
 from softgrasp_gym.agents.evaluation import load_policy, run_episodes  # noqa: E402
 from softgrasp_gym.tasks import slip_hold, slip_hold_v2  # noqa: E402
+from softgrasp_gym.testing import assert_bit_identical, rollout  # noqa: E402
 
 ENV_ID = "softgrasp/SlipHold-v2"
 
@@ -44,6 +45,17 @@ def test_defaults_and_spaces():
     assert privileged.observation_space["disturbance"].shape == (2,)
     assert privileged.observation_space["slipping"].shape == (1,)
     assert env.spec.max_episode_steps > slip_hold_v2.EPISODE_STEPS_V2
+
+
+def test_v3_is_v2_on_physics_v2():
+    """SlipHold-v3 changes only the physics: it steps as SlipHold-v2 made with physics v2, and unlike v2's default."""
+    v3, v2_on_v2, v2 = gym.make("softgrasp/SlipHold-v3"), gym.make(ENV_ID, physics="v2"), gym.make(ENV_ID)
+    assert v3.unwrapped.options.physics.name == "v2" and v3.spec.max_episode_steps == v2.spec.max_episode_steps
+    assert v3.unwrapped.options == v2_on_v2.unwrapped.options
+    v3_records = list(rollout(v3, seed=3, n_steps=120))
+    assert_bit_identical(v3_records, list(rollout(v2_on_v2, seed=3, n_steps=120)), "v3 against v2 on physics v2")
+    v2_records = list(rollout(v2, seed=3, n_steps=120))
+    assert not np.array_equal(v3_records[-1][0]["imu"], v2_records[-1][0]["imu"])  # the pads change the physics
 
 
 def test_the_grip_slews_to_its_command():
@@ -132,5 +144,5 @@ def test_privileged_baselines_run_their_env_privileged():
     assert not load_policy("fragile_flag", ENV_ID, {}).privileged
     (record,) = run_episodes(loaded, ENV_ID, {}, [11])
     assert record["length"] >= 1 and record["object"] in slip_hold.DEFAULT_OBJECTS
-    with pytest.raises(ValueError, match=r"does not have \(SlipHold-v2 does\)"):
+    with pytest.raises(ValueError, match=r"does not have \(SlipHold-v2 and -v3 do\)"):
         load_policy("privileged_disturbance", "softgrasp/SlipHold-v0", {})

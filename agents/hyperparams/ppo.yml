@@ -18,7 +18,7 @@ softgrasp/SlipHold-v0:
   net_arch: [64, 64]
   activation: tanh
   log_std_init: -1.0       # start near the nominal grip, not flailing over [-1, 1]
-softgrasp/SlipHold-v2:
+softgrasp/SlipHold-v2: &sliphold-v2
   policy: MultiInputPolicy
   n_envs: 4
   n_timesteps: 50000       # the v2 leaderboard budget (scripts/sliphold_v2_leaderboard.sh ppo), 5 seeds
@@ -36,3 +36,4 @@ softgrasp/SlipHold-v2:
   net_arch: [64, 64]
   activation: tanh
   log_std_init: -1.0       # start near the nominal grip, not flailing over [-1, 1]
+softgrasp/SlipHold-v3: *sliphold-v2   # the same task on physics v2: the same settings

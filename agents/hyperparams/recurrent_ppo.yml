@@ -1,6 +1,6 @@
 # RecurrentPPO (sb3-contrib) hyper-parameters keyed by env id (rl-baselines3-zoo style). Parsed into
 # softgrasp_gym.agents.hyperparams.RecurrentPPOHyperparams: an unknown key is an error, nothing is evaluated.
-softgrasp/SlipHold-v2:
+softgrasp/SlipHold-v2: &sliphold-v2
   policy: MultiInputLstmPolicy
   n_envs: 4
   n_timesteps: 100000      # the tuned PPO groups' budget (scripts/sliphold_v2_leaderboard.sh recurrent)
@@ -25,3 +25,4 @@ softgrasp/SlipHold-v2:
   n_lstm_layers: 1
   shared_lstm: false
   enable_critic_lstm: true
+softgrasp/SlipHold-v3: *sliphold-v2   # the same task on physics v2: the same settings

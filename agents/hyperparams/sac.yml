@@ -16,7 +16,7 @@ softgrasp/SlipHold-v0:
   ent_coef: auto
   net_arch: [256, 256]
   activation: relu
-softgrasp/SlipHold-v2:
+softgrasp/SlipHold-v2: &sliphold-v2
   policy: MultiInputPolicy
   n_envs: 1
   n_timesteps: 100000      # the tuned PPO groups' budget (scripts/sliphold_v2_leaderboard.sh sac)
@@ -33,3 +33,4 @@ softgrasp/SlipHold-v2:
   net_arch: [64, 64]       # PPO's width; an SB3 SAC gradient step at 256x256 took 10 ms on this 2-core machine, 4.2 ms at 64x64
   activation: relu
   reward_weights: {effort: 0.0}   # the PPO sweep's finding: the effort term outweighs holding (docs/leaderboard/sweep)
+softgrasp/SlipHold-v3: *sliphold-v2   # the same task on physics v2: the same settings

@@ -12,6 +12,7 @@ TASKS: tuple[tuple[str, str, int], ...] = (
     ("softgrasp/SlipHold-v1", "softgrasp_gym.envs.slip_hold:SlipHoldEnv", 400),
     ("softgrasp/SlipHold-v2", "softgrasp_gym.envs.slip_hold:SlipHoldV2Env", 600),
     ("softgrasp/GraspLift-v2", "softgrasp_gym.envs.grasp_lift:GraspLiftEnv", 700),
+    ("softgrasp/SlipHold-v3", "softgrasp_gym.envs.slip_hold:SlipHoldV2Env", 600),
     ("softgrasp/DualArmRecovery-v0", "softgrasp_gym.envs.dual_arm_recovery:DualArmRecoveryEnv", 800),
     ("softgrasp/GraspPose-v0", "softgrasp_gym.envs.grasp_pose:GraspPoseEnv", 840),
     ("softgrasp/PrimitiveSelect-v0", "softgrasp_gym.envs.primitive_select:PrimitiveSelectEnv", 1400),
@@ -28,6 +29,7 @@ KWARGS: dict[str, dict] = {
     "softgrasp/SlipHold-v1": {"physics": "v1"},
     "softgrasp/SlipHold-v2": {"physics": "v1"},
     "softgrasp/GraspLift-v2": {"physics": "v2"},
+    "softgrasp/SlipHold-v3": {"physics": "v2"},  # SlipHold-v2's task on the compliant pads
 }
 
 

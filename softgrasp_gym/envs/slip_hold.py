@@ -1,4 +1,4 @@
-"""``softgrasp/SlipHold-v0``/``-v1``/``-v2`` as Gymnasium envs (the task: :mod:`softgrasp_gym.tasks.slip_hold`)."""
+"""``softgrasp/SlipHold-v0``/``-v1``/``-v2``/``-v3`` as Gymnasium envs (the task: :mod:`softgrasp_gym.tasks.slip_hold`)."""
 
 from softgrasp_gym.envs.adapter import SoftGraspEnv
 from softgrasp_gym.tasks.slip_hold import SlipHold

@@ -1,5 +1,6 @@
 """``softgrasp/SlipHold-v2``: SlipHold redesigned so that anticipating a failure could pay (measured on
 the leaderboard: a reaction 0.5 s late or at the slip onset still does as well; README).
+``softgrasp/SlipHold-v3`` is the same task on physics v2 (the compliant pads).
 
 What changes from SlipHold-v1 (same physics v1, same spaces but a 1 s IMU window):
 

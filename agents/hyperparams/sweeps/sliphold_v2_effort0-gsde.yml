@@ -1,5 +1,5 @@
 # SlipHold-v2 PPO sweep (scripts/sliphold_v2_sweep.sh), config effort0-gsde: no effort term, gSDE as effort0.1-gsde.
-softgrasp/SlipHold-v2:
+softgrasp/SlipHold-v2: &sliphold-v2
   policy: MultiInputPolicy
   n_envs: 4
   n_timesteps: 50000
@@ -20,3 +20,4 @@ softgrasp/SlipHold-v2:
   reward_weights: {effort: 0.0}
   use_sde: true
   sde_sample_freq: -1
+softgrasp/SlipHold-v3: *sliphold-v2   # the same task on physics v2: the v2 winner, not swept on v3
