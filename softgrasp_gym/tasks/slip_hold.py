@@ -161,6 +161,8 @@ class SlipHold(Task):
         v2: physics v1, a grip that slews, disturbances ramped in after a quiet hold, crush as
             accumulated damage, a 7 s hold and a 1 s IMU window
             (:mod:`softgrasp_gym.tasks.slip_hold_v2`).
+        v3: v2's task on physics v2 (``physics="v2"``): the compliant pads (a 35 ms
+            contact time constant instead of 20 ms); same spaces and rewards.
     """
 
     reward_terms = ("hold", "effort", "drop", "crush")
