@@ -22,6 +22,7 @@ from scipy import stats
 from softgrasp_gym.io import atomic_write_text
 from softgrasp_gym.leaderboard import load_tables
 
+
 def group_values(task: str, metric: str) -> dict[str, list[float]]:
     """group -> the values of ``metric`` of its entries (validated by the leaderboard's loader),
     in the order of the entries' names; entries where the metric is n/a are left out."""
