@@ -1,4 +1,5 @@
-"""Helper policies of ``softgrasp/DualArmRecovery-v0`` and the oracle trigger.
+"""Helper policies of ``softgrasp/DualArmRecovery-v0`` and ``-v1``, the oracle trigger and the
+always-on trigger.
 
 Policies answer SB3's batched ``predict(obs, state, episode_start, deterministic)`` as the
 other baselines (:mod:`softgrasp_gym.agents.baselines`):
@@ -14,7 +15,9 @@ other baselines (:mod:`softgrasp_gym.agents.baselines`):
 
 :class:`OracleSlipObservation` adds the predictor wrapper's keys, computed from the ground
 truth: from the labelled slip onset (:mod:`softgrasp_gym.physics.labels`), ``failure_trigger``
-is 1 and ``failure_probs`` is one-hot on the labelled direction.
+is 1 and ``failure_probs`` is one-hot on the labelled direction. :class:`AlwaysSlipObservation`
+adds them with a trigger from the first step on, its class looked up from the holder's grasp:
+the baseline that sends the helper out in every episode, with no prediction at all.
 """
 
 from __future__ import annotations
@@ -102,6 +105,19 @@ class ScriptedRecovery:
         return actions, state
 
 
+def _trigger_spaces(env: gym.Env) -> spaces.Dict:
+    """``env``'s observation space with the predictor wrapper's keys; ValueError if it has them."""
+    clash = sorted(set(TRIGGER_KEYS) & set(env.observation_space.spaces))
+    if clash:
+        raise ValueError(f"the observation already has {clash}: wrap with one trigger source only")
+    return spaces.Dict({
+        **env.observation_space.spaces,
+        "failure_probs": spaces.Box(0.0, 1.0, shape=(len(CLASSES_3),), dtype=np.float32),
+        "failure_trigger": spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32),
+        "time_since_trigger": spaces.Box(0.0, MAX_TIME_SINCE_TRIGGER, shape=(1,), dtype=np.float32),
+    })
+
+
 class OracleSlipObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """The predictor wrapper's keys from the ground truth: a perfect, on-time slip classifier.
 
@@ -114,15 +130,7 @@ class OracleSlipObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def __init__(self, env: gym.Env) -> None:
         gym.utils.RecordConstructorArgs.__init__(self)
         gym.Wrapper.__init__(self, env)
-        clash = sorted(set(TRIGGER_KEYS) & set(env.observation_space.spaces))
-        if clash:
-            raise ValueError(f"the observation already has {clash}: wrap with one trigger source only")
-        self.observation_space = spaces.Dict({
-            **env.observation_space.spaces,
-            "failure_probs": spaces.Box(0.0, 1.0, shape=(len(CLASSES_3),), dtype=np.float32),
-            "failure_trigger": spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32),
-            "time_since_trigger": spaces.Box(0.0, MAX_TIME_SINCE_TRIGGER, shape=(1,), dtype=np.float32),
-        })
+        self.observation_space = _trigger_spaces(env)
         self._onset: float | None = None
 
     def _augment(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
@@ -142,6 +150,46 @@ class OracleSlipObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
         self._onset = None
+        return self._augment(obs, info), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._augment(obs, info), reward, terminated, truncated, info
+
+
+#: The slip a holder's grasp is lost by, as far as the grasp alone tells: a top grasp lets the
+#: object fall out through the palm (central), a lateral grasp lets it slide out sideways.
+GRASP_SLIP = {"top": "central", "lateral": "lateral"}
+
+
+class AlwaysSlipObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """The predictor wrapper's keys for a trigger that fires at once in every episode.
+
+    ``failure_trigger`` is 1 from the reset on; ``failure_probs`` is one-hot on the slip class
+    of the holder's grasp (:data:`GRASP_SLIP`, from ``info["grasp"]``); ``time_since_trigger``
+    counts from the reset. With :class:`ScriptedRecovery`, the helper goes to catch the object
+    in every episode: what a warning adds is what a trigger earns above this.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
+        self.observation_space = _trigger_spaces(env)
+        self._probs = np.zeros(len(CLASSES_3), dtype=np.float32)
+        self._start = 0.0
+
+    def _augment(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
+        since = min(float(info["time"]) - self._start, MAX_TIME_SINCE_TRIGGER)
+        return {**obs, "failure_probs": self._probs.copy(), "failure_trigger": np.ones(1, dtype=np.float32),
+                "time_since_trigger": np.array([since], dtype=np.float32)}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        if info["grasp"] not in GRASP_SLIP:
+            raise ValueError(f"AlwaysSlipObservation knows the grasps {sorted(GRASP_SLIP)}, got {info['grasp']!r}")
+        self._probs = np.zeros(len(CLASSES_3), dtype=np.float32)
+        self._probs[CLASSES_3.index(GRASP_SLIP[info["grasp"]])] = 1.0
+        self._start = float(info["time"])
         return self._augment(obs, info), info
 
     def step(self, action):

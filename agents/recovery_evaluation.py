@@ -1,4 +1,4 @@
-"""Leaderboard entries of ``softgrasp/DualArmRecovery-v0``: Averta et al. 2021's figures.
+"""Leaderboard entries of ``softgrasp/DualArmRecovery-v0`` and ``-v1``: Averta et al. 2021's figures.
 
 An entry is one of:
 
@@ -13,6 +13,9 @@ An entry is one of:
   been recognised closed on the object for 1 s.
 * ``scripted_oracle``: the same controller on the true onset and direction
   (:class:`~softgrasp_gym.agents.recovery.OracleSlipObservation`).
+* ``scripted_always``: the same controller triggered at once in every episode, its catch the
+  one the holder's grasp predicts (:class:`~softgrasp_gym.agents.recovery.AlwaysSlipObservation`):
+  the baseline a trigger's warning must beat.
 * a safe policy directory (``softgrasp export-policy``) of a helper trained on the env; its
   observation wrappers are rebuilt as it was trained (a predictor's trigger, if it observed one,
   is its announced slip).
@@ -49,13 +52,16 @@ import gymnasium as gym
 import numpy as np
 
 from softgrasp_gym.agents.multiagent_training import AgentFeatures
-from softgrasp_gym.agents.recovery import NoRecovery, OracleSlipObservation, ScriptedRecovery
+from softgrasp_gym.agents.recovery import AlwaysSlipObservation, NoRecovery, OracleSlipObservation, ScriptedRecovery
 from softgrasp_gym.agents.training import ObservationSetup
 from softgrasp_gym.physics.labels import CLASSES_3
 from softgrasp_gym.tasks.dual_arm_recovery import HELPER, HELPER_HOME, HOLDER, HOLDER_PROTOCOL
 
-ENV_ID = "softgrasp/DualArmRecovery-v0"
-BASELINES = ("no_recovery", "scripted_gru", "scripted_gru_gated", "scripted_oracle")
+ENV_IDS = ("softgrasp/DualArmRecovery-v0", "softgrasp/DualArmRecovery-v1")
+ENV_ID = ENV_IDS[0]
+BASELINES = ("no_recovery", "scripted_gru", "scripted_gru_gated", "scripted_oracle", "scripted_always")
+#: the ground-truth and fixed triggers of the scripted entries (setups that are not observation setups)
+TRIGGER_WRAPPERS = {"oracle": OracleSlipObservation, "always": AlwaysSlipObservation}
 TEAM_FILE = "team.json"
 FAILURES = ("central", "lateral")
 
@@ -64,41 +70,47 @@ FAILURES = ("central", "lateral")
 class Entry:
     """What plays the episodes: ``policies`` maps an agent to an object with SB3's
     ``predict``; ``setups`` to the observation wrappers it needs (``"oracle"`` for the oracle
-    trigger); ``team`` plays the PettingZoo env with both agents, else the helper the
-    Gymnasium env."""
+    trigger, ``"always"`` for the always-on one); ``team`` plays the PettingZoo env with both agents (on ``env_id``'s physics),
+    else the helper the Gymnasium env ``env_id``."""
 
     name: str
     policies: dict[str, Any]
     setups: dict[str, ObservationSetup | str]
     team: bool = False
+    env_id: str = ENV_ID
 
 
-def load_entry(spec: str, env_options: dict[str, Any], predictor: str | None = None) -> Entry:
-    """An entry from a baseline name, a helper's safe policy directory or a two-agent directory.
+def load_entry(spec: str, env_options: dict[str, Any], predictor: str | None = None, env_id: str = ENV_ID) -> Entry:
+    """An entry of ``env_id`` (one of :data:`ENV_IDS`) from a baseline name, a helper's safe
+    policy directory or a two-agent directory.
 
     Raises:
-        ValueError: an unknown name, a directory that is neither, or a policy whose spaces are
-            not the env's.
+        ValueError: an unknown env id or name, a directory that is neither, a helper trained on
+            another env, or a policy whose spaces are not the env's.
     """
     from softgrasp_gym.agents import safe_policy
     from softgrasp_gym.wrappers import DEFAULT_RECOGNISER
     from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR
 
-    probe = gym.make(ENV_ID, **env_options)
+    if env_id not in ENV_IDS:
+        raise ValueError(f"unknown env id {env_id!r}; expected one of {ENV_IDS}")
+    probe = gym.make(env_id, **env_options)
     space, dt = probe.action_space, probe.unwrapped.dt
     probe.close()
     if spec == "no_recovery":
-        return Entry(spec, {HELPER: NoRecovery(space)}, {HELPER: ObservationSetup()})
+        return Entry(spec, {HELPER: NoRecovery(space)}, {HELPER: ObservationSetup()}, env_id=env_id)
     if spec == "scripted_gru":
         name = predictor or DEFAULT_PREDICTOR
         return Entry(f"{spec} ({name})", {HELPER: ScriptedRecovery(space, control_dt=dt)},
-                     {HELPER: ObservationSetup(predictor=name)})
+                     {HELPER: ObservationSetup(predictor=name)}, env_id=env_id)
     if spec == "scripted_gru_gated":
         name = predictor or DEFAULT_PREDICTOR
         return Entry(f"{spec} ({name}, {DEFAULT_RECOGNISER})", {HELPER: ScriptedRecovery(space, control_dt=dt)},
-                     {HELPER: ObservationSetup(predictor=name, phase_gate=DEFAULT_RECOGNISER)})
+                     {HELPER: ObservationSetup(predictor=name, phase_gate=DEFAULT_RECOGNISER)}, env_id=env_id)
     if spec == "scripted_oracle":
-        return Entry(spec, {HELPER: ScriptedRecovery(space, control_dt=dt)}, {HELPER: "oracle"})
+        return Entry(spec, {HELPER: ScriptedRecovery(space, control_dt=dt)}, {HELPER: "oracle"}, env_id=env_id)
+    if spec == "scripted_always":
+        return Entry(spec, {HELPER: ScriptedRecovery(space, control_dt=dt)}, {HELPER: "always"}, env_id=env_id)
     path = pathlib.Path(spec)
     if (path / TEAM_FILE).is_file():
         team = json.loads((path / TEAM_FILE).read_text())
@@ -106,13 +118,13 @@ def load_entry(spec: str, env_options: dict[str, Any], predictor: str | None = N
         for agent in (HOLDER, HELPER):
             policy, config = safe_policy.load_safe_policy(path / team["agents"][agent])
             policies[agent], setups[agent] = policy, ObservationSetup(**config["observation"])
-        return Entry(team.get("name", path.name), policies, setups, team=True)
+        return Entry(team.get("name", path.name), policies, setups, team=True, env_id=env_id)
     if safe_policy.is_safe_policy(path):
         policy, config = safe_policy.load_safe_policy(path)
-        if config["env_id"] != ENV_ID:
-            raise ValueError(f"{spec} was trained on {config['env_id']!r}, not on {ENV_ID!r}")
+        if config["env_id"] != env_id:
+            raise ValueError(f"{spec} was trained on {config['env_id']!r}, not on {env_id!r}")
         setup = ObservationSetup(**config["observation"])
-        env = setup.wrap(gym.make(ENV_ID, **env_options))
+        env = setup.wrap(gym.make(env_id, **env_options))
         try:
             if policy.observation_space != env.observation_space or policy.action_space != env.action_space:
                 raise ValueError(f"{spec} observes {policy.observation_space} and acts in {policy.action_space}; "
@@ -120,7 +132,7 @@ def load_entry(spec: str, env_options: dict[str, Any], predictor: str | None = N
         finally:
             env.close()
         suffix = f" (+ predictor {setup.predictor})" if setup.predictor else ""
-        return Entry(config["name"] + suffix, {HELPER: policy}, {HELPER: setup})
+        return Entry(config["name"] + suffix, {HELPER: policy}, {HELPER: setup}, env_id=env_id)
     raise ValueError(f"unknown entry {spec!r}; expected one of {BASELINES}, a helper's safe policy directory "
                      f"or a two-agent directory with {TEAM_FILE}")
 
@@ -150,7 +162,7 @@ def play_episode(entry: Entry, env_options: dict[str, Any], seed: int) -> dict[s
     if entry.team:
         from softgrasp_gym.multiagent import dual_arm_recovery_v0
 
-        base = dual_arm_recovery_v0.parallel_env(**env_options)
+        base = dual_arm_recovery_v0.parallel_env(**{**gym.spec(entry.env_id).kwargs, **env_options})
         window = base.observation_space(HELPER)["imu"].shape[0]
         features = {agent: AgentFeatures(entry.setups[agent], window) for agent in (HOLDER, HELPER)}
         raw, infos = base.reset(seed=seed)
@@ -158,8 +170,8 @@ def play_episode(entry: Entry, env_options: dict[str, Any], seed: int) -> dict[s
         info = infos[HELPER]
     else:
         setup = entry.setups[HELPER]
-        inner = gym.make(ENV_ID, **env_options)
-        env = OracleSlipObservation(inner) if setup == "oracle" else setup.wrap(inner)
+        inner = gym.make(entry.env_id, **env_options)
+        env = TRIGGER_WRAPPERS[setup](inner) if isinstance(setup, str) else setup.wrap(inner)
         base = env.unwrapped
         helper_obs, info = env.reset(seed=seed)
         obs = {HELPER: helper_obs}
@@ -225,12 +237,13 @@ def play_episode(entry: Entry, env_options: dict[str, Any], seed: int) -> dict[s
     }
 
 
-def _run_chunk(spec: str, options: dict[str, Any], predictor: str | None, seeds: list[int]) -> dict[str, Any]:
+def _run_chunk(spec: str, options: dict[str, Any], predictor: str | None, env_id: str,
+               seeds: list[int]) -> dict[str, Any]:
     """The records of ``seeds`` and the seconds they took (one task of :func:`run_entry`)."""
     import torch
 
     torch.set_num_threads(1)
-    entry = load_entry(spec, options, predictor)
+    entry = load_entry(spec, options, predictor, env_id)
     start = time.perf_counter()
     records = [play_episode(entry, options, seed) for seed in seeds]
     return {"records": records, "seconds": time.perf_counter() - start}
@@ -239,7 +252,7 @@ def _run_chunk(spec: str, options: dict[str, Any], predictor: str | None, seeds:
 def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = "leaderboards",
               group: str | None = None, predictor: str | None = None, episodes: int | None = None,
               workers: int = 1, resume: bool = False, progress: bool = True) -> pathlib.Path:
-    """Evaluate ``policy`` on the spec ``task`` (a DualArmRecovery-v0 spec) and write
+    """Evaluate ``policy`` on the spec ``task`` (a spec of one of :data:`ENV_IDS`) and write
     ``results/<task>/<entry>.json`` and the episodes' records beside it
     (``<entry>.episodes.jsonl``). Chunks of 10 episodes run on ``workers`` local processes,
     each written atomically to ``results/<task>/.<entry>.parts/`` (``resume`` continues a
@@ -254,16 +267,16 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
         raise ValueError(f"entry name {entry!r} must be non-empty letters, digits, '-', '_' or '.'")
     check_backend("local", workers, None)
     spec = load_spec(task, root)
-    if spec.env_id != ENV_ID:
-        raise ValueError(f"spec {task} is for {spec.env_id}, not {ENV_ID}")
+    if spec.env_id not in ENV_IDS:
+        raise ValueError(f"spec {task} is for {spec.env_id}, not one of {ENV_IDS}")
     n = spec.episodes if episodes is None else episodes
     seeds = episode_seeds(spec.root_seed, n)
-    loaded = load_entry(policy, spec.options, predictor)  # a bad policy fails before any episode
+    loaded = load_entry(policy, spec.options, predictor, spec.env_id)  # a bad policy fails before any episode
     chunks = [seeds[i : i + EPISODES_PER_TASK] for i in range(0, n, EPISODES_PER_TASK)]
     headers = [{"task": spec.task, "spec_version": spec.spec_version, "env_id": spec.env_id, "policy": str(policy),
                 "predictor": predictor, "seeds": chunk} for chunk in chunks]
     path = pathlib.Path(root) / "results" / spec.task / f"{entry}.json"
-    results = run_chunks(_run_chunk, (policy, spec.options, predictor), chunks, headers, path, resume=resume,
+    results = run_chunks(_run_chunk, (policy, spec.options, predictor, spec.env_id), chunks, headers, path, resume=resume,
                          backend="local", workers=workers, address=None, progress=progress, desc=f"{spec.task} {entry}")
     write_results(spec, loaded.name, group, seeds, results, path, episode_records=True)
     return path

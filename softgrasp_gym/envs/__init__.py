@@ -14,6 +14,7 @@ TASKS: tuple[tuple[str, str, int], ...] = (
     ("softgrasp/GraspLift-v2", "softgrasp_gym.envs.grasp_lift:GraspLiftEnv", 700),
     ("softgrasp/SlipHold-v3", "softgrasp_gym.envs.slip_hold:SlipHoldV2Env", 600),
     ("softgrasp/DualArmRecovery-v0", "softgrasp_gym.envs.dual_arm_recovery:DualArmRecoveryEnv", 800),
+    ("softgrasp/DualArmRecovery-v1", "softgrasp_gym.envs.dual_arm_recovery:DualArmRecoveryEnv", 800),
     ("softgrasp/GraspPose-v0", "softgrasp_gym.envs.grasp_pose:GraspPoseEnv", 840),
     ("softgrasp/PrimitiveSelect-v0", "softgrasp_gym.envs.primitive_select:PrimitiveSelectEnv", 1400),
     ("softgrasp/ReactiveAdapt-v0", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptEnv", 1100),
@@ -30,6 +31,8 @@ KWARGS: dict[str, dict] = {
     "softgrasp/SlipHold-v2": {"physics": "v1"},
     "softgrasp/GraspLift-v2": {"physics": "v2"},
     "softgrasp/SlipHold-v3": {"physics": "v2"},  # SlipHold-v2's task on the compliant pads
+    "softgrasp/DualArmRecovery-v0": {"physics": "v1"},
+    "softgrasp/DualArmRecovery-v1": {"physics": "v2"},  # DualArmRecovery-v0's task on the compliant pads
 }
 
 

@@ -1,5 +1,5 @@
-"""``softgrasp/DualArmRecovery-v0``: a second arm catches an object slipping out of the first
-hand (Averta et al. 2021), with no Gymnasium code.
+"""``softgrasp/DualArmRecovery-v0`` and ``-v1``: a second arm catches an object slipping out
+of the first hand (Averta et al. 2021), with no Gymnasium code.
 
 :class:`DualArmRecovery` is one task with two agents: the ``holder`` (the hand that wears
 the glove and holds the object) and the ``helper`` (the second arm). The Gymnasium env
@@ -182,7 +182,7 @@ class DualArmRecovery:
     ``pull`` alone are available. The episode lasts 770 steps (11 s) unless the object drops:
     time for a slip to develop, a regrasp and 3 s of holding.
 
-    Defaults (any ``gym.make`` option overrides them): ``physics="v1"`` (the newest),
+    Defaults (any ``gym.make`` option overrides them): ``physics="v1"`` (v0's; v1 pins ``"v2"``),
     ``mount="panda"``,
     ``imu_layout="averta17"``, ``objects=DEFAULT_OBJECTS`` (the rough sphere, top grasp; the
     rough and smooth cylinders, lateral grasp: the handles the holder lifts; the smooth sphere
@@ -242,6 +242,9 @@ class DualArmRecovery:
             backdriven, the pads' friction rises with the sliding speed and is set from the
             holder's contacts, 4 substeps without a noslip pass, the implicit integrator;
             MuJoCo 4.0, 70 Hz control). ``physics="v0"`` runs the first physics.
+        v1: v0's task on physics v2 (``physics="v2"``): v1's with compliant pads, contacts a
+            third as stiff, so that a grasp that loses its hold lets go over seconds and the
+            helper has time to catch the object. v0 stays on physics v1, unchanged.
     """
 
     reward_terms = ("hold", "drop", "away")
