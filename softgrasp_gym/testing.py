@@ -1,5 +1,6 @@
 """Shipped checkers: run Gymnasium's and SB3's env checkers and a determinism check over the
-registry (every task x every hand x every IMU layout the hand supports).
+registry (every task x every hand x every IMU layout the hand supports; an id that only
+re-runs an earlier one on another physics, :data:`PHYSICS_ONLY_VERSIONS`: the papers' case).
 
     from softgrasp_gym.testing import behaviour_cases, registry_cases, check_registered_env, check_determinism
 
@@ -91,9 +92,23 @@ def mounts() -> tuple[str, ...]:
     return ("floating", *sorted(ARMS))
 
 
+#: the papers' case: the SoftHand wearing Averta's glove on the Panda-like arm
+PAPER_CASE = {"hand": "softhand", "imu_layout": "averta17", "mount": "panda"}
+#: Registered ids that run an earlier id's task on another physics and change nothing else
+#: (``tests/test_dual_arm_recovery.py`` steps each bit for bit as the earlier id made with
+#: that physics) -> the earlier id. The registry-wide checks cover them on :data:`PAPER_CASE`
+#: only: every other hand, layout and mount runs the same task code through the earlier id,
+#: and their per-case cost (two arms, a 2 s pre-roll in every reset) is the registry's highest.
+PHYSICS_ONLY_VERSIONS = {"softgrasp/DualArmRecovery-v1": "softgrasp/DualArmRecovery-v0"}
+
+
 def registry_cases() -> Iterator[tuple[str, dict[str, Any]]]:
-    """Yield ``(env_id, options)`` for every task x hand x IMU layout of that hand x mount."""
+    """Yield ``(env_id, options)`` for every task x hand x IMU layout of that hand x mount
+    (the ids of :data:`PHYSICS_ONLY_VERSIONS`: :data:`PAPER_CASE` only)."""
     for env_id in task_ids():
+        if env_id in PHYSICS_ONLY_VERSIONS:
+            yield env_id, dict(PAPER_CASE)
+            continue
         for hand in sorted(HANDS):
             for layout in hand_layouts(hand):
                 for mount in mounts():
@@ -107,11 +122,13 @@ ARM_CASE_HAND = "softhand"
 def behaviour_cases() -> Iterator[tuple[str, dict[str, Any]]]:
     """A smaller cover of :func:`registry_cases` for the costly behaviour checks (determinism,
     clones, divergence, reward sums, vector envs): every task x hand in its first IMU layout on
-    the floating wrist, and every task x arm with the SoftHand. The other layouts change only
-    which sites the glove reads (the checkers and observation tests still run every case)."""
+    the floating wrist, and every task x arm with the SoftHand (the ids of
+    :data:`PHYSICS_ONLY_VERSIONS`: their one case). The other layouts change only which sites
+    the glove reads (the checkers and observation tests still run every case)."""
     for env_id, options in registry_cases():
         first_layout = options["imu_layout"] == hand_layouts(options["hand"])[0]
-        if first_layout and (options["mount"] == "floating" or options["hand"] == ARM_CASE_HAND):
+        if env_id in PHYSICS_ONLY_VERSIONS or (
+                first_layout and (options["mount"] == "floating" or options["hand"] == ARM_CASE_HAND)):
             yield env_id, options
 
 

@@ -1,4 +1,4 @@
-"""DualArmRecovery-v0's leaderboard: episode records with their no-recovery twins, conditional
+"""DualArmRecovery-v0 and -v1's leaderboards: episode records with their no-recovery twins, conditional
 metrics (n/a when no episode counts), results files and tables."""
 
 from __future__ import annotations
@@ -7,8 +7,11 @@ import json
 import pathlib
 import shutil
 
+import gymnasium as gym
+import numpy as np
 import pytest
 
+from softgrasp_gym.agents.recovery import GRASP_SLIP, AlwaysSlipObservation, OracleSlipObservation
 from softgrasp_gym.agents.recovery_evaluation import load_entry, play_episode, run_entry
 from softgrasp_gym.leaderboard import (
     BenchmarkSpec,
@@ -20,15 +23,18 @@ from softgrasp_gym.leaderboard import (
     render_markdown,
     validate_results,
 )
+from softgrasp_gym.physics.labels import CLASSES_3
 
 ROOT = pathlib.Path(__file__).resolve().parents[1] / "leaderboards"
 SAGGING = {"scenario": "weak_closure", "objects": ["handle_cylinder_smooth"]}  # drops at ~7 s of seed 0
 
 
 def test_the_specs_are_valid_and_measure_the_papers_figures():
-    for task, objects in (("DualArmRecovery-v0", 3), ("DualArmRecoveryEveryday-v0", 9)):
+    for task, env_id, objects in (("DualArmRecovery-v0", "softgrasp/DualArmRecovery-v0", 3),
+                                  ("DualArmRecoveryEveryday-v0", "softgrasp/DualArmRecovery-v0", 9),
+                                  ("DualArmRecovery-v1", "softgrasp/DualArmRecovery-v1", 3)):
         spec = load_spec(task, ROOT)
-        assert spec.env_id == "softgrasp/DualArmRecovery-v0" and spec.episodes == 100
+        assert spec.env_id == env_id and spec.episodes == 100
         assert len(spec.object_split["objects"]) == objects
         assert {m.name for m in spec.metrics} >= {"success_rate", "online_accuracy", "regrasp_correct_rate",
                                                   "regrasp_central_rate", "regrasp_lateral_rate", "trigger_to_contact_s"}
@@ -73,13 +79,40 @@ def test_the_twin_is_the_no_recovery_episode_of_the_seed():
     assert oracle["regrasp_correct"] is oracle["regrasped"] and oracle["false_intervention"] is None
 
 
-def test_an_entry_is_written_validated_and_rendered(tmp_path):
+def test_the_always_on_trigger_sends_the_helper_out_at_once_with_the_grasps_catch():
+    """scripted_always announces, from the reset on, the slip class of the holder's grasp."""
+    entry = load_entry("scripted_always", {}, env_id="softgrasp/DualArmRecovery-v1")
+    (helper,) = entry.policies.values()
+    for grasp, objects in (("top", ["handle_sphere_rough"]), ("lateral", ["handle_cylinder_rough"])):
+        env = AlwaysSlipObservation(gym.make("softgrasp/DualArmRecovery-v1", objects=objects))
+        obs, info = env.reset(seed=0)
+        assert info["grasp"] == grasp and obs["failure_trigger"][0] == 1.0 and obs["time_since_trigger"][0] == 0.0
+        assert CLASSES_3[int(np.argmax(obs["failure_probs"]))] == GRASP_SLIP[grasp]
+        start = obs["palm_pos"].copy()
+        for step in range(20):
+            batch = {key: np.asarray(value)[None] for key, value in obs.items()}
+            action = helper.predict(batch, None, np.array([step == 0]))[0][0]
+            obs, *_ = env.step(action)
+        assert helper.primitives[0].phase != "wait" and np.linalg.norm(obs["palm_pos"] - start) > 0.02
+        assert obs["time_since_trigger"][0] == pytest.approx(20 * env.unwrapped.dt)
+    with pytest.raises(ValueError, match="one trigger source only"):
+        OracleSlipObservation(env)
+
+
+def test_an_entry_needs_a_dual_arm_env():
+    with pytest.raises(ValueError, match="unknown env id 'softgrasp/SlipHold-v0'"):
+        load_entry("no_recovery", {}, env_id="softgrasp/SlipHold-v0")
+    assert load_entry("no_recovery", {}, env_id="softgrasp/DualArmRecovery-v1").env_id == "softgrasp/DualArmRecovery-v1"
+
+
+@pytest.mark.parametrize("task", ["DualArmRecovery-v0", "DualArmRecovery-v1"])
+def test_an_entry_is_written_validated_and_rendered(tmp_path, task):
     root = tmp_path / "leaderboards"
     (root / "specs").mkdir(parents=True)
-    spec = (ROOT / "specs" / "DualArmRecovery-v0.yml").read_text()
+    spec = (ROOT / "specs" / f"{task}.yml").read_text()
     spec = spec.replace("env_options: {}", 'env_options: {scenario: weak_closure}')
-    (root / "specs" / "DualArmRecovery-v0.yml").write_text(spec)
-    path = run_entry("DualArmRecovery-v0", "no_recovery", "no_recovery", root=root, episodes=1, progress=False)
+    (root / "specs" / f"{task}.yml").write_text(spec)
+    path = run_entry(task, "no_recovery", "no_recovery", root=root, episodes=1, progress=False)
     doc = json.loads(path.read_text())
     records = [json.loads(line) for line in path.with_name("no_recovery.episodes.jsonl").read_text().splitlines()]
     assert len(records) == 1 and records[0]["seed"] == doc["seeds"][0]
@@ -87,5 +120,5 @@ def test_an_entry_is_written_validated_and_rendered(tmp_path):
     (table,) = load_tables(root)
     assert "n/a" in render_markdown([table])
     with pytest.raises(ValueError, match="unknown entry 'nope'"):
-        run_entry("DualArmRecovery-v0", "x", "nope", root=root, episodes=1, progress=False)
+        run_entry(task, "x", "nope", root=root, episodes=1, progress=False)
     shutil.rmtree(root)

@@ -1,4 +1,4 @@
-"""DualArmRecovery-v0: the two-arm scene, the palm touch sensor, the regrasp controller, the
+"""DualArmRecovery-v0 and -v1: the two-arm scene, the palm touch sensor, the regrasp controller, the
 oracle trigger and the helper policies (the registry-wide env contract: tests/test_envs.py)."""
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from softgrasp_gym.tasks.dual_arm_recovery import (
     HOME_PALM,
     PALM_UP,
 )
+from softgrasp_gym.testing import assert_bit_identical, rollout
 
 ENV_ID = "softgrasp/DualArmRecovery-v0"
 
@@ -84,6 +85,17 @@ def test_episodes_start_from_a_lifted_grasp_with_the_helper_waiting_at_home(env)
         assert obs["palm_force"][0] == 0.0
         assert obs["imu"].shape == (35, 17, 6)  # the holder's averta17 glove
         np.testing.assert_array_equal(obs["imu"], task.sim.gloves[HOLDER].observation())
+
+
+def test_v1_is_v0_on_physics_v2():
+    """DualArmRecovery-v1 changes only the physics: it steps as v0 made with physics v2, and unlike v0's default."""
+    v1, v0_on_v2, v0 = gym.make("softgrasp/DualArmRecovery-v1"), gym.make(ENV_ID, physics="v2"), gym.make(ENV_ID)
+    assert v1.unwrapped.options.physics.name == "v2" and v0.unwrapped.options.physics.name == "v1"
+    assert v1.unwrapped.options == v0_on_v2.unwrapped.options and v1.spec.max_episode_steps == v0.spec.max_episode_steps
+    v1_records = list(rollout(v1, seed=3, n_steps=40))
+    assert_bit_identical(v1_records, list(rollout(v0_on_v2, seed=3, n_steps=40)), "v1 against v0 on physics v2")
+    v0_records = list(rollout(v0, seed=3, n_steps=40))
+    assert not np.array_equal(v1_records[-1][0]["imu"], v0_records[-1][0]["imu"])  # the pads change the physics
 
 
 def test_accessors_given_no_hand_mean_the_holder(env):

@@ -27,6 +27,8 @@ from softgrasp_gym.envs.adapter import RENDER_SIZE  # noqa: E402
 from softgrasp_gym.models.hands import HANDS  # noqa: E402
 from softgrasp_gym.sensors.imu import LAYOUTS  # noqa: E402
 from softgrasp_gym.testing import (  # noqa: E402
+    PAPER_CASE,
+    PHYSICS_ONLY_VERSIONS,
     assert_bit_identical,
     behaviour_cases,
     case_id,
@@ -79,10 +81,20 @@ def test_behaviour_cases_cover_every_task_hand_and_mount():
 def test_registry_cases_cover_every_task_hand_and_layout():
     assert {env_id for env_id, _ in CASES} == set(task_ids())
     assert {o["hand"] for _, o in CASES} == set(HANDS)
-    expected = {(t, h, lay) for t in task_ids() for h in HANDS for lay in hand_layouts(h)}
+    expected = {(t, h, lay) for t in task_ids() if t not in PHYSICS_ONLY_VERSIONS for h in HANDS
+                for lay in hand_layouts(h)}
+    expected |= {(t, PAPER_CASE["hand"], PAPER_CASE["imu_layout"]) for t in PHYSICS_ONLY_VERSIONS}
     assert {(t, o["hand"], o["imu_layout"]) for t, o in CASES} == expected
     assert {o["mount"] for _, o in CASES} == set(mounts())
     assert set(hand_layouts("softhand")) == {"arapi16", "averta17"}
+
+
+def test_physics_only_versions_differ_from_their_earlier_id_in_the_physics_alone():
+    for env_id, earlier in PHYSICS_ONLY_VERSIONS.items():
+        spec, base = gym.spec(env_id), gym.spec(earlier)
+        assert (spec.entry_point, spec.max_episode_steps) == (base.entry_point, base.max_episode_steps)
+        assert spec.kwargs.keys() == base.kwargs.keys() == {"physics"} and spec.kwargs != base.kwargs
+        assert spec.version > base.version
 
 
 # -- checkers ---------------------------------------------------------------------------
