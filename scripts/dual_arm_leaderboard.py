@@ -55,6 +55,22 @@ def _cell(metric: dict) -> str:
     return f"{metric['value']:.2f} [{low:.2f}, {high:.2f}] (n={metric['n']})"
 
 
+def _onset_to_drop(records: list[dict]) -> str:
+    """The twins' labelled onset-to-drop times per failure class, as text."""
+    import numpy as np
+
+    parts = []
+    for cls in ("central", "lateral"):
+        times = [r["truth_drop"] - r["truth_onset"] for r in records
+                 if r["truth"] == cls and r["truth_drop"] is not None and r["truth_onset"] is not None]
+        if times:
+            median, low, high = np.percentile(times, [50, 10, 90])
+            parts.append(f"{cls} {median:.2f} s [{low:.2f}, {high:.2f}] ({len(times)})")
+        else:
+            parts.append(f"{cls}: none")
+    return ", ".join(parts)
+
+
 def paper(args) -> int:
     from collections import Counter
 
@@ -87,6 +103,8 @@ def paper(args) -> int:
         lines += ["", "True classes (the no-recovery twins; `None`: no trial label, a physics error or a reset whose grasp "
                   "never lifted the object, which ends the episode at its first step): "
                   + ", ".join(f"{c} {k}" for c, k in sorted(classes.items())) + ".",
+                  "Labelled slip onset to drop in the twins that drop, median [10th, 90th percentile] (drops): "
+                  + _onset_to_drop(any_records) + ".",
                   "Physics errors (the contact solver's ejections) in the entries' episodes: "
                   + ", ".join(f"{e} {sum(r['physics_error'] is not None for r in rs)}" for e, rs in records.items())
                   + ". Commits: " + ", ".join(sorted({d["commit"][:8] for d in docs})) + ".", ""]
