@@ -20,7 +20,7 @@ An entry is one of:
   observation wrappers are rebuilt as it was trained (a predictor's trigger, if it observed one,
   is its announced slip).
 * a two-agent directory of :mod:`softgrasp_gym.agents.multiagent_training` (``team.json``, a safe
-  policy per agent), played on the PettingZoo env :mod:`softgrasp_gym.multiagent.dual_arm_recovery_v0`.
+  policy per agent), played on the task's PettingZoo env (:data:`ENV_IDS`).
 
 Every episode is also played without recovery, its *twin*: the holder at the protocol's grip,
 the helper at home. The twin is a copy of the env taken before the first step on which the
@@ -57,8 +57,10 @@ from softgrasp_gym.agents.training import ObservationSetup
 from softgrasp_gym.physics.labels import CLASSES_3
 from softgrasp_gym.tasks.dual_arm_recovery import HELPER, HELPER_HOME, HOLDER, HOLDER_PROTOCOL
 
-ENV_IDS = ("softgrasp/DualArmRecovery-v0", "softgrasp/DualArmRecovery-v1")
-ENV_ID = ENV_IDS[0]
+#: Gymnasium id -> the PettingZoo env of the same task (:data:`softgrasp_gym.multiagent.ENVS`)
+ENV_IDS = {"softgrasp/DualArmRecovery-v0": "dual_arm_recovery_v0",
+           "softgrasp/DualArmRecovery-v1": "dual_arm_recovery_v1"}
+ENV_ID = "softgrasp/DualArmRecovery-v0"
 BASELINES = ("no_recovery", "scripted_gru", "scripted_gru_gated", "scripted_oracle", "scripted_always")
 #: the ground-truth and fixed triggers of the scripted entries (setups that are not observation setups)
 TRIGGER_WRAPPERS = {"oracle": OracleSlipObservation, "always": AlwaysSlipObservation}
@@ -70,8 +72,8 @@ FAILURES = ("central", "lateral")
 class Entry:
     """What plays the episodes: ``policies`` maps an agent to an object with SB3's
     ``predict``; ``setups`` to the observation wrappers it needs (``"oracle"`` for the oracle
-    trigger, ``"always"`` for the always-on one); ``team`` plays the PettingZoo env with both agents (on ``env_id``'s physics),
-    else the helper the Gymnasium env ``env_id``."""
+    trigger, ``"always"`` for the always-on one); ``team`` plays ``env_id``'s PettingZoo env
+    (:data:`ENV_IDS`) with both agents, else the helper the Gymnasium env ``env_id``."""
 
     name: str
     policies: dict[str, Any]
@@ -93,7 +95,7 @@ def load_entry(spec: str, env_options: dict[str, Any], predictor: str | None = N
     from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR
 
     if env_id not in ENV_IDS:
-        raise ValueError(f"unknown env id {env_id!r}; expected one of {ENV_IDS}")
+        raise ValueError(f"unknown env id {env_id!r}; expected one of {tuple(ENV_IDS)}")
     probe = gym.make(env_id, **env_options)
     space, dt = probe.action_space, probe.unwrapped.dt
     probe.close()
@@ -160,9 +162,9 @@ def _finish_twin(twin, team: bool) -> dict[str, Any]:
 def play_episode(entry: Entry, env_options: dict[str, Any], seed: int) -> dict[str, Any]:
     """One seeded episode of ``entry`` and its twin; the record (see the module doc)."""
     if entry.team:
-        from softgrasp_gym.multiagent import dual_arm_recovery_v0
+        from softgrasp_gym.multiagent import ENVS
 
-        base = dual_arm_recovery_v0.parallel_env(**{**gym.spec(entry.env_id).kwargs, **env_options})
+        base = ENVS[ENV_IDS[entry.env_id]].parallel_env(**env_options)
         window = base.observation_space(HELPER)["imu"].shape[0]
         features = {agent: AgentFeatures(entry.setups[agent], window) for agent in (HOLDER, HELPER)}
         raw, infos = base.reset(seed=seed)
@@ -268,7 +270,7 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     check_backend("local", workers, None)
     spec = load_spec(task, root)
     if spec.env_id not in ENV_IDS:
-        raise ValueError(f"spec {task} is for {spec.env_id}, not one of {ENV_IDS}")
+        raise ValueError(f"spec {task} is for {spec.env_id}, not one of {tuple(ENV_IDS)}")
     n = spec.episodes if episodes is None else episodes
     seeds = episode_seeds(spec.root_seed, n)
     loaded = load_entry(policy, spec.options, predictor, spec.env_id)  # a bad policy fails before any episode
@@ -276,7 +278,7 @@ def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = 
     headers = [{"task": spec.task, "spec_version": spec.spec_version, "env_id": spec.env_id, "policy": str(policy),
                 "predictor": predictor, "seeds": chunk} for chunk in chunks]
     path = pathlib.Path(root) / "results" / spec.task / f"{entry}.json"
-    results = run_chunks(_run_chunk, (policy, spec.options, predictor, spec.env_id), chunks, headers, path, resume=resume,
-                         backend="local", workers=workers, address=None, progress=progress, desc=f"{spec.task} {entry}")
+    results = run_chunks(_run_chunk, (policy, spec.options, predictor, spec.env_id), chunks, headers, path,
+                         resume=resume, backend="local", workers=workers, address=None, progress=progress, desc=f"{spec.task} {entry}")
     write_results(spec, loaded.name, group, seeds, results, path, episode_records=True)
     return path

@@ -1,13 +1,14 @@
 """DualArmRecovery's leaderboards: run an entry, or write the tables beside Averta et al. 2021's.
 
-    python scripts/dual_arm_leaderboard.py run --task DualArmRecovery-v1 --entry scripted_gru --policy scripted_gru [--workers 2] [--resume]
+    python scripts/dual_arm_leaderboard.py run --task DualArmRecovery-v1 --entry NAME --policy POLICY [--workers 2] [--resume]
     python scripts/dual_arm_leaderboard.py paper --out docs/dual_arm/RESULTS.md
 
-``run`` evaluates a policy (``no_recovery``, ``scripted_gru``, ``scripted_gru_gated``, ``scripted_oracle``,
-``scripted_always``, a helper's safe policy directory or a two-agent directory:
-:mod:`softgrasp_gym.agents.recovery_evaluation`) on the spec's seeded episodes and writes ``leaderboards/results/<task>/<entry>.json`` and its
-episode records (``<entry>.episodes.jsonl``). ``paper`` reads every results file and its
-records of every spec (handles on physics v1 and v2, everyday objects) and writes one Markdown table per spec with
+``run`` evaluates a policy (``no_recovery``, ``scripted_gru``, ``scripted_gru_gated``,
+``scripted_oracle``, ``scripted_always``, a helper's safe policy directory or a two-agent
+directory: :mod:`softgrasp_gym.agents.recovery_evaluation`) on the spec's seeded episodes and
+writes ``leaderboards/results/<task>/<entry>.json`` and its episode records
+(``<entry>.episodes.jsonl``). ``paper`` reads every results file and its records of every spec
+(handles on physics v1 and v2, everyday objects) and writes one Markdown table per spec with
 the paper's figures beside ours (95 % intervals; ``n``: the episodes a figure counts), the true
 class mix of the episodes and the physics errors.
 """
@@ -103,7 +104,8 @@ def paper(args) -> int:
         lines += ["", "True classes (the no-recovery twins; `None`: no trial label, a physics error or a reset whose grasp "
                   "never lifted the object, which ends the episode at its first step): "
                   + ", ".join(f"{c} {k}" for c, k in sorted(classes.items())) + ".",
-                  "Labelled slip onset to drop in the twins that drop, median [10th, 90th percentile] (drops): "
+                  "Labelled slip onset to drop in the twins that drop, median [10th, 90th percentile] "
+                  "(drops): "
                   + _onset_to_drop(any_records) + ".",
                   "Physics errors (the contact solver's ejections) in the entries' episodes: "
                   + ", ".join(f"{e} {sum(r['physics_error'] is not None for r in rs)}" for e, rs in records.items())
@@ -122,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("run", help="evaluate one entry on a spec's episodes")
     r.add_argument("--task", required=True, choices=TASKS)
     r.add_argument("--entry", required=True)
-    r.add_argument("--policy", required=True, help="no_recovery | scripted_gru | scripted_gru_gated | scripted_oracle | scripted_always | SAFE_DIR | TEAM_DIR")
+    r.add_argument("--policy", required=True, help="no_recovery | scripted_gru | scripted_gru_gated | scripted_oracle | "
+                                                   "scripted_always | SAFE_DIR | TEAM_DIR")
     r.add_argument("--predictor", default=None, help="the scripted_gru(_gated) entry's predictor (name or directory)")
     r.add_argument("--group", default=None)
     r.add_argument("--episodes", type=positive_int, default=None, help="fewer than the spec's (smoke runs)")

@@ -31,7 +31,7 @@ from __future__ import annotations
 import copy
 import functools
 import warnings
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -94,25 +94,33 @@ def mounts() -> tuple[str, ...]:
 
 #: the papers' case: the SoftHand wearing Averta's glove on the Panda-like arm
 PAPER_CASE = {"hand": "softhand", "imu_layout": "averta17", "mount": "panda"}
-#: Registered ids that run an earlier id's task on another physics and change nothing else
-#: (``tests/test_dual_arm_recovery.py`` steps each bit for bit as the earlier id made with
-#: that physics) -> the earlier id. The registry-wide checks cover them on :data:`PAPER_CASE`
-#: only: every other hand, layout and mount runs the same task code through the earlier id,
+#: Registered envs (Gymnasium ids, PettingZoo names) that run an earlier one's task on another
+#: physics and change nothing else (``tests/test_dual_arm_recovery.py`` and
+#: ``tests/test_multiagent.py`` step each bit for bit as the earlier one made with that
+#: physics) -> the earlier one. The registry-wide checks cover them on :data:`PAPER_CASE`
+#: only: every other hand, layout and mount runs the same task code through the earlier one,
 #: and their per-case cost (two arms, a 2 s pre-roll in every reset) is the registry's highest.
-PHYSICS_ONLY_VERSIONS = {"softgrasp/DualArmRecovery-v1": "softgrasp/DualArmRecovery-v0"}
+PHYSICS_ONLY_VERSIONS = {"softgrasp/DualArmRecovery-v1": "softgrasp/DualArmRecovery-v0",
+                         "dual_arm_recovery_v1": "dual_arm_recovery_v0"}
+
+
+def _cases(names: Iterable[str]) -> Iterator[tuple[str, dict[str, Any]]]:
+    """``(name, options)`` for every name x hand x IMU layout of that hand x mount (the names
+    of :data:`PHYSICS_ONLY_VERSIONS`: :data:`PAPER_CASE` only)."""
+    for name in names:
+        if name in PHYSICS_ONLY_VERSIONS:
+            yield name, dict(PAPER_CASE)
+            continue
+        for hand in sorted(HANDS):
+            for layout in hand_layouts(hand):
+                for mount in mounts():
+                    yield name, {"hand": hand, "imu_layout": layout, "mount": mount}
 
 
 def registry_cases() -> Iterator[tuple[str, dict[str, Any]]]:
     """Yield ``(env_id, options)`` for every task x hand x IMU layout of that hand x mount
     (the ids of :data:`PHYSICS_ONLY_VERSIONS`: :data:`PAPER_CASE` only)."""
-    for env_id in task_ids():
-        if env_id in PHYSICS_ONLY_VERSIONS:
-            yield env_id, dict(PAPER_CASE)
-            continue
-        for hand in sorted(HANDS):
-            for layout in hand_layouts(hand):
-                for mount in mounts():
-                    yield env_id, {"hand": hand, "imu_layout": layout, "mount": mount}
+    return _cases(task_ids())
 
 
 #: the hand that :func:`behaviour_cases` mounts on every arm (the papers' hand)
@@ -257,12 +265,9 @@ def pettingzoo_envs() -> dict[str, Any]:
 
 
 def pettingzoo_cases() -> Iterator[tuple[str, dict[str, Any]]]:
-    """Yield ``(name, options)`` for every PettingZoo env x hand x IMU layout of that hand x mount."""
-    for name in pettingzoo_envs():
-        for hand in sorted(HANDS):
-            for layout in hand_layouts(hand):
-                for mount in mounts():
-                    yield name, {"hand": hand, "imu_layout": layout, "mount": mount}
+    """Yield ``(name, options)`` for every PettingZoo env x hand x IMU layout of that hand x mount
+    (the names of :data:`PHYSICS_ONLY_VERSIONS`: :data:`PAPER_CASE` only)."""
+    return _cases(pettingzoo_envs())
 
 
 class _SeededReset:

@@ -1,5 +1,6 @@
-"""The PettingZoo env dual_arm_recovery_v0: PettingZoo's own tests over real episodes, for every
-hand x glove layout x mount (softgrasp_gym.testing), and the contract beyond them."""
+"""The PettingZoo envs dual_arm_recovery_v0 and _v1: PettingZoo's own tests over real episodes, for
+every hand x glove layout x mount (v1: the papers' case; softgrasp_gym.testing), and the contract
+beyond them."""
 
 from __future__ import annotations
 
@@ -13,9 +14,11 @@ import pytest  # noqa: E402
 
 pytest.importorskip("pettingzoo")
 
-from softgrasp_gym.multiagent import ENVS, dual_arm_recovery_v0  # noqa: E402
+from softgrasp_gym.multiagent import ENVS, dual_arm_recovery_v0, dual_arm_recovery_v1  # noqa: E402
 from softgrasp_gym.tasks.dual_arm_recovery import HELPER, HOLDER, HOLDER_PROTOCOL  # noqa: E402
 from softgrasp_gym.testing import (  # noqa: E402
+    PAPER_CASE,
+    PHYSICS_ONLY_VERSIONS,
     assert_bit_identical,
     case_id,
     check_pettingzoo_determinism,
@@ -31,15 +34,38 @@ def test_pettingzoo_tests_pass_without_unexpected_warnings(name, options):
     # parallel_api_test, api_test, parallel_seed_test, seed_test, max_cycles_test and, on the
     # paper's case, render_test (tests/test_envs.py renders every case); the allow-list
     # (agent names, the roles' different spaces) is justified in softgrasp_gym.testing
-    paper = options == {"hand": "softhand", "imu_layout": "averta17", "mount": "panda"}
+    paper = options == PAPER_CASE
     unexpected = check_pettingzoo_env(name, num_cycles=3, check_render=paper, **options)
     assert [f"{w.category.__name__}: {w.message}" for w in unexpected] == []
 
 
 def test_every_pettingzoo_env_and_case_is_covered():
-    assert set(ENVS) == {"dual_arm_recovery_v0"}
+    assert set(ENVS) == {"dual_arm_recovery_v0", "dual_arm_recovery_v1"}
     assert {name for name, _ in CASES} == set(ENVS)
-    assert {o["mount"] for _, o in CASES} == {"floating", "panda"}
+    assert {o["mount"] for name, o in CASES if name not in PHYSICS_ONLY_VERSIONS} == {"floating", "panda"}
+    assert [o for name, o in CASES if name in PHYSICS_ONLY_VERSIONS] == [PAPER_CASE]
+
+
+def test_v1_is_v0_on_physics_v2_and_the_gymnasium_v1():
+    """dual_arm_recovery_v1 changes only the physics: it steps as v0 made with physics v2, and with the
+    protocol's holder as softgrasp/DualArmRecovery-v1."""
+    v1, v0_on_v2 = dual_arm_recovery_v1.parallel_env(), dual_arm_recovery_v0.parallel_env(physics="v2")
+    assert v1.metadata["name"] == "dual_arm_recovery_v1" and v1.options == v0_on_v2.options
+    assert dual_arm_recovery_v1.DEFAULTS == gym.spec("softgrasp/DualArmRecovery-v1").kwargs
+    assert v1.options.physics.name == "v2" and dual_arm_recovery_v0.parallel_env().options.physics.name == "v1"
+    assert dual_arm_recovery_v1.raw_env(physics="v1").parallel.options.physics.name == "v1"  # an explicit option wins
+    gym_v1 = gym.make("softgrasp/DualArmRecovery-v1")
+    obs, _ = gym_v1.reset(seed=4)
+    assert_bit_identical(v1.reset(seed=4), v0_on_v2.reset(seed=4), "reset")
+    assert_bit_identical(obs, v1.reset(seed=4)[0][HELPER], "reset against the Gymnasium env")
+    space = gym_v1.action_space
+    space.seed(0)
+    for step in range(15):
+        action = space.sample()
+        actions = {HOLDER: HOLDER_PROTOCOL, HELPER: action}
+        result = v1.step(actions)
+        assert_bit_identical(result, v0_on_v2.step(actions), f"step {step}")
+        assert_bit_identical(gym_v1.step(action)[0], result[0][HELPER], f"step {step} against the Gymnasium env")
 
 
 def test_same_seed_is_bit_identical_across_resets():
