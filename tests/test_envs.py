@@ -83,15 +83,17 @@ def test_registry_cases_cover_every_task_hand_and_layout():
     assert {o["hand"] for _, o in CASES} == set(HANDS)
     expected = {(t, h, lay) for t in task_ids() if t not in PHYSICS_ONLY_VERSIONS for h in HANDS
                 for lay in hand_layouts(h)}
-    expected |= {(t, PAPER_CASE["hand"], PAPER_CASE["imu_layout"]) for t in PHYSICS_ONLY_VERSIONS}
+    expected |= {(t, PAPER_CASE["hand"], PAPER_CASE["imu_layout"]) for t in task_ids() if t in PHYSICS_ONLY_VERSIONS}
     assert {(t, o["hand"], o["imu_layout"]) for t, o in CASES} == expected
     assert {o["mount"] for _, o in CASES} == set(mounts())
     assert set(hand_layouts("softhand")) == {"arapi16", "averta17"}
 
 
 def test_physics_only_versions_differ_from_their_earlier_id_in_the_physics_alone():
-    for env_id, earlier in PHYSICS_ONLY_VERSIONS.items():
-        spec, base = gym.spec(env_id), gym.spec(earlier)
+    gymnasium_ids = [env_id for env_id in task_ids() if env_id in PHYSICS_ONLY_VERSIONS]
+    assert gymnasium_ids == ["softgrasp/DualArmRecovery-v1"]  # the PettingZoo ones: tests/test_multiagent.py
+    for env_id in gymnasium_ids:
+        spec, base = gym.spec(env_id), gym.spec(PHYSICS_ONLY_VERSIONS[env_id])
         assert (spec.entry_point, spec.max_episode_steps) == (base.entry_point, base.max_episode_steps)
         assert spec.kwargs.keys() == base.kwargs.keys() == {"physics"} and spec.kwargs != base.kwargs
         assert spec.version > base.version
