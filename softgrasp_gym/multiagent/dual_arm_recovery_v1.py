@@ -17,11 +17,12 @@ from typing import Any
 
 from pettingzoo.utils import wrappers
 
+from softgrasp_gym.envs import KWARGS
 from softgrasp_gym.multiagent import dual_arm_recovery_v0
 
 NAME = "dual_arm_recovery_v1"
 METADATA = {**dual_arm_recovery_v0.METADATA, "name": NAME}
-DEFAULTS = {"physics": "v2"}  # softgrasp/DualArmRecovery-v1's registered keyword arguments
+DEFAULTS = KWARGS["softgrasp/DualArmRecovery-v1"]  # the Gymnasium id's registered keyword arguments
 
 
 class DualArmRecoveryParallelEnv(dual_arm_recovery_v0.DualArmRecoveryParallelEnv):
