@@ -31,7 +31,8 @@ from softgrasp_gym.controllers.primitives import CHAPTER_OVERALL, CHAPTER_SUCCES
 from softgrasp_gym.io import atomic_write_text
 from softgrasp_gym.leaderboard import SCHEMA_VERSION, load_spec, metric_values, validate_results, wilson
 
-TASKS = {"softgrasp/PrimitiveSelect-v0": "PrimitiveSelect-v0", "softgrasp/ReactiveAdapt-v0": "ReactiveAdapt-v0"}
+TASKS = {f"softgrasp/{task}-v{version}": f"{task}-v{version}" for task in ("PrimitiveSelect", "ReactiveAdapt")
+         for version in (0, 1)}
 DT = 1.0 / 70.0
 
 
@@ -141,13 +142,16 @@ def detection_table(runs: list[dict]) -> list[str]:
 def report(args) -> int:
     runs = load_runs(args.runs)
     docs = {run["policy"]: write_results(run, args.root) for run in runs}
-    select = [r for r in runs if r["env_id"] == "softgrasp/PrimitiveSelect-v0"]
-    adapt = [r for r in runs if r["env_id"] == "softgrasp/ReactiveAdapt-v0"]
+    select = [r for r in runs if "PrimitiveSelect" in r["env_id"]]
+    adapt = [r for r in runs if "ReactiveAdapt" in r["env_id"]]
+    for group in (select, adapt):
+        if len({r["env_id"] for r in group}) > 1:
+            raise SystemExit(f"{args.runs}: rollouts of {sorted({r['env_id'] for r in group})}; report one version at a time")
     lines = ["# Primitive tasks: results", "", f"Made by `{' '.join(['python', *sys.argv])}` from the rollouts in "
              f"`{args.runs}` (commits {', '.join(sorted({r['commit'][:8] for r in runs}))}). Rates with 95 % Wilson intervals.", ""]
     fixed = {r["policy"].split(":")[1]: r for r in select if r["policy"].startswith("fixed:")}
     if select:
-        lines += ["## PrimitiveSelect-v0: 111 test configurations of the 24 unseen objects", "",
+        lines += [f"## {TASKS[select[0]['env_id']]}: 111 test configurations of the 24 unseen objects", "",
                   "| entry | policy | success |", "|---|---|---|"]
         for run in sorted(select, key=lambda r: -docs[r["policy"]]["metrics"]["success_rate"]["value"]):
             lines.append(f"| {docs[run['policy']]['entry']} | `{run['policy']}` | {rate([x['success'] for x in run['records']])} |")
@@ -177,7 +181,7 @@ def report(args) -> int:
                   "the table in MuJoCo's contact list, at the 70 Hz sample; delay = detection sample - that sample).",
                   "", *detection_table(select), ""]
     if adapt:
-        lines += ["## ReactiveAdapt-v0: 111 test configurations (objects labelled Top, Top-left, Top-right, Lateral)", "",
+        lines += [f"## {TASKS[adapt[0]['env_id']]}: 111 test configurations (objects labelled Top, Top-left, Top-right, Lateral)", "",
                   "| entry | policy | success |", "|---|---|---|"]
         for run in sorted(adapt, key=lambda r: -docs[r["policy"]]["metrics"]["success_rate"]["value"]):
             lines.append(f"| {docs[run['policy']]['entry']} | `{run['policy']}` | {rate([x['success'] for x in run['records']])} |")

@@ -1,4 +1,4 @@
-"""Seeded rollouts of a policy on PrimitiveSelect-v0 or ReactiveAdapt-v0, one record per episode.
+"""Seeded rollouts of a policy on PrimitiveSelect or ReactiveAdapt (v0, or v1 on physics v2), one record per episode.
 
 Episode ``i`` is reset with the ``i``-th seed of ``SeedSequence(root_seed).spawn(episodes)``
 (the leaderboards' seeds), so every policy meets the same configurations. Policies:
@@ -45,7 +45,8 @@ from softgrasp_gym.models.household import HOUSEHOLD  # noqa: E402
 from softgrasp_gym.models.objects import resolve_objects  # noqa: E402
 from softgrasp_gym.wrappers.primitives import ObjectView  # noqa: E402
 
-ENVS = ("softgrasp/PrimitiveSelect-v0", "softgrasp/ReactiveAdapt-v0", "softgrasp/ReactiveAdaptContinuous-v0")
+ENVS = tuple(f"softgrasp/{task}-v{version}" for version in (0, 1)
+             for task in ("PrimitiveSelect", "ReactiveAdapt", "ReactiveAdaptContinuous"))
 
 
 def make_policy(spec: str, env: gym.Env):
@@ -114,6 +115,7 @@ def run_chunk(env_id: str, options: dict, policy_spec: str, seeds: list[int]) ->
     if policy_spec.startswith("classifier:"):
         env = ObjectView(env, "rgb", (96, 96))
     policy = make_policy(policy_spec, env)
+    selects = "PrimitiveSelect" in env_id
     records = []
     for seed in seeds:
         obs, info = env.reset(seed=seed)
@@ -125,7 +127,7 @@ def run_chunk(env_id: str, options: dict, policy_spec: str, seeds: list[int]) ->
             steps += 1
             done = terminated or truncated
             grasp = task.grasp
-            if contact is None and grasp is not None and env_id.endswith("PrimitiveSelect-v0") and first_contact(task.sim):
+            if contact is None and grasp is not None and selects and first_contact(task.sim):
                 contact = grasp.steps
         config = info["configuration"]
         records.append({

@@ -1,4 +1,4 @@
-"""Train a learned reaction on ReactiveAdapt-v0 (one decision per episode) with SB3's DQN or PPO.
+"""Train a learned reaction on ReactiveAdapt-v0 or -v1 (one decision per episode) with SB3's DQN or PPO.
 
 The env is wrapped in ``ReactionFeatures`` (the fingertip profile, the primitive, detected)
 and ``OneDecision`` (the episode is one step: a contextual bandit, so the discount is moot),
@@ -33,8 +33,11 @@ HYPERPARAMS = {
 }
 
 
-def make_env(seed: int) -> gym.Env:
-    env = OneDecision(ReactionFeatures(gym.make("softgrasp/ReactiveAdapt-v0")))
+ENVS = ("softgrasp/ReactiveAdapt-v0", "softgrasp/ReactiveAdapt-v1")
+
+
+def make_env(env_id: str, seed: int) -> gym.Env:
+    env = OneDecision(ReactionFeatures(gym.make(env_id)))
     env.reset(seed=seed)
     return env
 
@@ -44,13 +47,14 @@ def main(argv: list[str] | None = None) -> int:
     from stable_baselines3 import DQN, PPO
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", choices=ENVS, default=ENVS[0])
     parser.add_argument("--algo", choices=sorted(HYPERPARAMS), default="dqn")
     parser.add_argument("--timesteps", type=int, default=1500, help="episodes (one step each)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=pathlib.Path, required=True)
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
-    env = make_env(args.seed)
+    env = make_env(args.env, args.seed)
     algo = {"dqn": DQN, "ppo": PPO}[args.algo]
     model = algo("MlpPolicy", env, seed=args.seed, device="cpu", verbose=0, **HYPERPARAMS[args.algo])
     start = time.perf_counter()
@@ -60,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     model.save(args.out / "model.zip")
     run = {"command": " ".join(["python", *sys.argv]), "commit": git_commit(), "algo": args.algo, "seed": args.seed,
            "timesteps": args.timesteps, "hyperparams": HYPERPARAMS[args.algo], "seconds": seconds,
-           "env_id": "softgrasp/ReactiveAdapt-v0", "wrappers": ["ReactionFeatures", "OneDecision"]}
+           "env_id": args.env, "wrappers": ["ReactionFeatures", "OneDecision"]}
     atomic_write_text(args.out / "run.json", json.dumps(run, indent=2) + "\n")
     print(f"{args.algo} seed {args.seed}: {args.timesteps} episodes in {seconds:.0f} s")
     return 0

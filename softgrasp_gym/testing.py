@@ -95,12 +95,16 @@ def mounts() -> tuple[str, ...]:
 #: the papers' case: the SoftHand wearing Averta's glove on the Panda-like arm
 PAPER_CASE = {"hand": "softhand", "imu_layout": "averta17", "mount": "panda"}
 #: Registered envs (Gymnasium ids, PettingZoo names) that run an earlier one's task on another
-#: physics and change nothing else (``tests/test_dual_arm_recovery.py`` and
-#: ``tests/test_multiagent.py`` step each bit for bit as the earlier one made with that
-#: physics) -> the earlier one. The registry-wide checks cover them on :data:`PAPER_CASE`
-#: only: every other hand, layout and mount runs the same task code through the earlier one,
-#: and their per-case cost (two arms, a 2 s pre-roll in every reset) is the registry's highest.
+#: physics and change nothing else (``tests/test_dual_arm_recovery.py``,
+#: ``tests/test_primitives_tasks.py`` and ``tests/test_multiagent.py`` step each bit for bit as
+#: the earlier one made with that physics) -> the earlier one. The registry-wide checks cover
+#: them on :data:`PAPER_CASE` only: every other hand, layout and mount runs the same task code
+#: through the earlier one (the two-arm recovery's per-case cost, two arms and a 2 s pre-roll
+#: in every reset, is the registry's highest).
 PHYSICS_ONLY_VERSIONS = {"softgrasp/DualArmRecovery-v1": "softgrasp/DualArmRecovery-v0",
+                         "softgrasp/PrimitiveSelect-v1": "softgrasp/PrimitiveSelect-v0",
+                         "softgrasp/ReactiveAdapt-v1": "softgrasp/ReactiveAdapt-v0",
+                         "softgrasp/ReactiveAdaptContinuous-v1": "softgrasp/ReactiveAdaptContinuous-v0",
                          "dual_arm_recovery_v1": "dual_arm_recovery_v0"}
 
 

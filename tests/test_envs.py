@@ -91,7 +91,8 @@ def test_registry_cases_cover_every_task_hand_and_layout():
 
 def test_physics_only_versions_differ_from_their_earlier_id_in_the_physics_alone():
     gymnasium_ids = [env_id for env_id in task_ids() if env_id in PHYSICS_ONLY_VERSIONS]
-    assert gymnasium_ids == ["softgrasp/DualArmRecovery-v1"]  # the PettingZoo ones: tests/test_multiagent.py
+    assert gymnasium_ids == ["softgrasp/DualArmRecovery-v1", "softgrasp/PrimitiveSelect-v1", "softgrasp/ReactiveAdapt-v1",
+                             "softgrasp/ReactiveAdaptContinuous-v1"]  # the PettingZoo ones: tests/test_multiagent.py
     for env_id in gymnasium_ids:
         spec, base = gym.spec(env_id), gym.spec(PHYSICS_ONLY_VERSIONS[env_id])
         assert (spec.entry_point, spec.max_episode_steps) == (base.entry_point, base.max_episode_steps)

@@ -131,3 +131,25 @@ def test_a_success_is_a_5_s_hold_12_cm_up():
         else:
             assert reward == 0.0
     assert successes >= 1
+
+
+def _first_steps(env: gym.Env, seed: int, action, n_steps: int) -> list:
+    records = [env.reset(seed=seed)]
+    records += [env.step(action) for _ in range(n_steps)]
+    return records
+
+
+@pytest.mark.parametrize("base, action", [(SELECT, np.int64(1)), (ADAPT, np.int64(3)),
+                                          (CONTINUOUS, np.array([0.5, -0.5], dtype=np.float32))])
+def test_v1_is_v0_on_physics_v2(base, action):
+    """The v1 primitive tasks change only the physics: each steps as its v0 made with physics v2
+    (the compliant pads), and unlike v0's default."""
+    v1_id = base.replace("-v0", "-v1")
+    v1, v0_on_v2, v0 = gym.make(v1_id), gym.make(base, physics="v2"), gym.make(base)
+    assert v1.unwrapped.options.physics.name == "v2" and v0.unwrapped.options.physics.name == "v0"
+    assert v1.unwrapped.options == v0_on_v2.unwrapped.options and v1.spec.max_episode_steps == v0.spec.max_episode_steps
+    v1_records = _first_steps(v1, 3, action, 40)
+    assert_bit_identical(v1_records, _first_steps(v0_on_v2, 3, action, 40), f"{v1_id} against {base} on physics v2")
+    v0_records = _first_steps(v0, 3, action, 40)
+    assert not np.array_equal(v1_records[-1][0]["imu"], v0_records[-1][0]["imu"])  # the pads change the physics
+    assert gym.make(v1_id, physics="v0").unwrapped.options.physics.name == "v0"  # an explicit option still wins

@@ -19,6 +19,9 @@ TASKS: tuple[tuple[str, str, int], ...] = (
     ("softgrasp/PrimitiveSelect-v0", "softgrasp_gym.envs.primitive_select:PrimitiveSelectEnv", 1400),
     ("softgrasp/ReactiveAdapt-v0", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptEnv", 1100),
     ("softgrasp/ReactiveAdaptContinuous-v0", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptContinuousEnv", 1100),
+    ("softgrasp/PrimitiveSelect-v1", "softgrasp_gym.envs.primitive_select:PrimitiveSelectEnv", 1400),
+    ("softgrasp/ReactiveAdapt-v1", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptEnv", 1100),
+    ("softgrasp/ReactiveAdaptContinuous-v1", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptContinuousEnv", 1100),
 )
 
 #: Registration keyword arguments: the physics version each id is pinned to
@@ -33,6 +36,12 @@ KWARGS: dict[str, dict] = {
     "softgrasp/SlipHold-v3": {"physics": "v2"},  # SlipHold-v2's task on the compliant pads
     "softgrasp/DualArmRecovery-v0": {"physics": "v1"},
     "softgrasp/DualArmRecovery-v1": {"physics": "v2"},  # DualArmRecovery-v0's task on the compliant pads
+    "softgrasp/PrimitiveSelect-v0": {"physics": "v0"},
+    "softgrasp/PrimitiveSelect-v1": {"physics": "v2"},  # the v0 tasks on the compliant pads
+    "softgrasp/ReactiveAdapt-v0": {"physics": "v0"},
+    "softgrasp/ReactiveAdapt-v1": {"physics": "v2"},
+    "softgrasp/ReactiveAdaptContinuous-v0": {"physics": "v0"},
+    "softgrasp/ReactiveAdaptContinuous-v1": {"physics": "v2"},
 }
 
 
