@@ -95,17 +95,22 @@ def mounts() -> tuple[str, ...]:
 #: the papers' case: the SoftHand wearing Averta's glove on the Panda-like arm
 PAPER_CASE = {"hand": "softhand", "imu_layout": "averta17", "mount": "panda"}
 #: Registered envs (Gymnasium ids, PettingZoo names) that run an earlier one's task on another
-#: physics and change nothing else (``tests/test_dual_arm_recovery.py``,
-#: ``tests/test_primitives_tasks.py`` and ``tests/test_multiagent.py`` step each bit for bit as
-#: the earlier one made with that physics) -> the earlier one. The registry-wide checks cover
-#: them on :data:`PAPER_CASE` only: every other hand, layout and mount runs the same task code
-#: through the earlier one (the two-arm recovery's per-case cost, two arms and a 2 s pre-roll
-#: in every reset, is the registry's highest).
-PHYSICS_ONLY_VERSIONS = {"softgrasp/DualArmRecovery-v1": "softgrasp/DualArmRecovery-v0",
+#: physics and change nothing else (the same entry point and episode length; registered keyword
+#: arguments that differ in ``physics`` alone, checked by ``tests/test_envs.py``; the tests of each
+#: task step the new id bit for bit as the earlier one made with that physics) -> the earlier one.
+#: The registry-wide checks cover them on :data:`PAPER_CASE` only: every other hand, layout and
+#: mount runs the same task code through the earlier id, and each physics version through the
+#: ids pinned to it that are checked on every case (v0: GraspLift-v0 and five more; v1: SlipHold-v2,
+#: DualArmRecovery-v0; v2: GraspLift-v2; ``tests/test_envs.py`` checks that each version has one).
+PHYSICS_ONLY_VERSIONS = {"softgrasp/GraspLift-v1": "softgrasp/GraspLift-v0",
+                         "softgrasp/SlipHold-v1": "softgrasp/SlipHold-v0",
+                         "softgrasp/SlipHold-v3": "softgrasp/SlipHold-v2",
+                         "softgrasp/DualArmRecovery-v1": "softgrasp/DualArmRecovery-v0",
                          "softgrasp/PrimitiveSelect-v1": "softgrasp/PrimitiveSelect-v0",
                          "softgrasp/ReactiveAdapt-v1": "softgrasp/ReactiveAdapt-v0",
                          "softgrasp/ReactiveAdaptContinuous-v1": "softgrasp/ReactiveAdaptContinuous-v0",
                          "dual_arm_recovery_v1": "dual_arm_recovery_v0"}
+
 
 
 def _cases(names: Iterable[str]) -> Iterator[tuple[str, dict[str, Any]]]:

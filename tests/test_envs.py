@@ -25,6 +25,7 @@ import pytest  # noqa: E402
 from softgrasp_gym.envs import task_ids  # noqa: E402
 from softgrasp_gym.envs.adapter import RENDER_SIZE  # noqa: E402
 from softgrasp_gym.models.hands import HANDS  # noqa: E402
+from softgrasp_gym.physics.versions import PHYSICS  # noqa: E402
 from softgrasp_gym.sensors.imu import LAYOUTS  # noqa: E402
 from softgrasp_gym.testing import (  # noqa: E402
     PAPER_CASE,
@@ -91,13 +92,26 @@ def test_registry_cases_cover_every_task_hand_and_layout():
 
 def test_physics_only_versions_differ_from_their_earlier_id_in_the_physics_alone():
     gymnasium_ids = [env_id for env_id in task_ids() if env_id in PHYSICS_ONLY_VERSIONS]
-    assert gymnasium_ids == ["softgrasp/DualArmRecovery-v1", "softgrasp/PrimitiveSelect-v1", "softgrasp/ReactiveAdapt-v1",
+    assert gymnasium_ids == ["softgrasp/GraspLift-v1", "softgrasp/SlipHold-v1", "softgrasp/SlipHold-v3",
+                             "softgrasp/DualArmRecovery-v1", "softgrasp/PrimitiveSelect-v1", "softgrasp/ReactiveAdapt-v1",
                              "softgrasp/ReactiveAdaptContinuous-v1"]  # the PettingZoo ones: tests/test_multiagent.py
     for env_id in gymnasium_ids:
         spec, base = gym.spec(env_id), gym.spec(PHYSICS_ONLY_VERSIONS[env_id])
         assert (spec.entry_point, spec.max_episode_steps) == (base.entry_point, base.max_episode_steps)
         assert spec.kwargs.keys() == base.kwargs.keys() == {"physics"} and spec.kwargs != base.kwargs
         assert spec.version > base.version
+
+
+def test_every_physics_version_is_checked_on_every_case_through_some_id():
+    """The papers'-case-only cover of PHYSICS_ONLY_VERSIONS loses no physics x hand x mount pair:
+    each physics version is pinned by an id the registry-wide checks run on every case."""
+    full_cover = {}
+    for env_id in task_ids():
+        if env_id not in PHYSICS_ONLY_VERSIONS:
+            full_cover.setdefault(gym.spec(env_id).kwargs.get("physics", "v0"), []).append(env_id)
+    assert set(full_cover) == set(PHYSICS)
+    assert {"softgrasp/SlipHold-v2", "softgrasp/DualArmRecovery-v0"} <= set(full_cover["v1"])
+    assert full_cover["v2"] == ["softgrasp/GraspLift-v2"]
 
 
 # -- checkers ---------------------------------------------------------------------------
