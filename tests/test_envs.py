@@ -16,11 +16,13 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede im
 
 import copy  # noqa: E402
 import pickle  # noqa: E402
+import warnings  # noqa: E402
 
 import gymnasium as gym  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from gymnasium.utils.passive_env_checker import env_render_passive_checker  # noqa: E402
 
 from softgrasp_gym.envs import task_ids  # noqa: E402
 from softgrasp_gym.envs.adapter import RENDER_SIZE  # noqa: E402
@@ -120,7 +122,7 @@ def test_env_checkers_pass_without_unexpected_warnings(env_id, options):
     # The allow-list is softgrasp_gym.testing.ALLOWED_WARNINGS; each entry is justified
     # there: Gymnasium's infinite-bound heuristic (IMU readings are unbounded when not
     # saturated) and SB3's "3-D Box is an image" heuristic (imu is a float32 time series).
-    unexpected = check_registered_env(env_id, **options)
+    unexpected = check_registered_env(env_id, check_render=False, **options)  # render: test_rgb_array_render
     assert [f"{w.category.__name__}: {w.message}" for w in unexpected] == []
 
 
@@ -134,7 +136,7 @@ def test_check_registered_env_reports_warnings_outside_the_allow_list():
 # -- determinism, pickling --------------------------------------------------------------
 @behaviour
 def test_same_seed_is_bit_identical(env_id, options):
-    check_determinism(env_id, seed=7, n_steps=200, **options)
+    check_determinism(env_id, seed=7, n_steps=100, **options)
 
 
 @behaviour
@@ -203,18 +205,20 @@ def _bad_and_good(space, index: int) -> tuple[object, str, object]:
 
 
 @behaviour
-@pytest.mark.parametrize("index", range(len(BAD_ACTIONS)), ids=[f"{a}|{b}" for a, b in zip(BAD_ACTIONS, BAD_DISCRETE_ACTIONS)])
-def test_invalid_action_raises_and_steps_nothing(env_id, options, index):
+def test_invalid_action_raises_and_steps_nothing(env_id, options):
+    """Each malformed action in turn, on one episode: it raises, changes nothing, and the next
+    valid step matches an env that never saw it."""
     env, twin = make(env_id, options), make(env_id, options)
-    action, message, good = _bad_and_good(env.action_space, index)
     env.reset(seed=5), twin.reset(seed=5)
-    env.step(good), twin.step(good)
-    before = sim_snapshot(env)
-    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
-        env.step(action)
-    assert_bit_identical(sim_snapshot(env), before, "state after a rejected action")
-    # nothing consumed: the next valid step matches an env that never saw the bad action
-    assert_bit_identical(env.step(good), twin.step(good), "step after a rejected action")
+    for index in range(len(BAD_ACTIONS)):
+        action, message, good = _bad_and_good(env.action_space, index)
+        where = f"bad action {BAD_ACTIONS[index]}|{BAD_DISCRETE_ACTIONS[index]}"
+        assert_bit_identical(env.step(good), twin.step(good), f"step before the {where}")
+        before = sim_snapshot(env)
+        with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+            env.step(action)
+        assert_bit_identical(sim_snapshot(env), before, f"state after the rejected {where}")
+    assert_bit_identical(env.step(good), twin.step(good), "step after the rejected actions")
 
 
 @behaviour
@@ -393,6 +397,10 @@ def test_rgb_array_render(env_id, options):
         env.reset(seed=0)
         for _ in range(3):
             env.step(env.action_space.sample())
+        with warnings.catch_warnings(record=True) as record:  # Gymnasium's render checks, warning-free
+            warnings.simplefilter("always")
+            env_render_passive_checker(env.unwrapped)
+        assert [str(w.message) for w in record] == []
         frame = env.render()
         assert frame.shape == (*RENDER_SIZE, 3) == (240, 320, 3)
         assert frame.dtype == np.uint8

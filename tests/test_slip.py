@@ -87,6 +87,10 @@ ENV_OPTIONS = dict(
     slip_vibration=False,
 )
 
+#: the module-scoped rig runs once under pytest-xdist (``--dist loadgroup``, pyproject.toml),
+#: not once per worker
+pytestmark = pytest.mark.xdist_group("slip_rig")
+
 
 def hf_power(acc: np.ndarray, fmin: float = 10.0) -> float:
     """Mean square per sample, summed over channels, of the part of ``(T, channels)`` 70 Hz

@@ -11,8 +11,11 @@ from gymnasium.vector import AutoresetMode
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.envs import task_ids
+from softgrasp_gym.testing import PHYSICS_ONLY_VERSIONS
 
 N_ENVS = 2
+#: one id per task code: an id of PHYSICS_ONLY_VERSIONS vectorises as its earlier one
+TASK_IDS = [env_id for env_id in task_ids() if env_id not in PHYSICS_ONLY_VERSIONS]
 SEEDS = [3, 4]
 
 
@@ -28,7 +31,7 @@ def _assert_obs_equal(a: dict, b: dict, where: str) -> None:
         np.testing.assert_array_equal(a[key], b[key], err_msg=f"{where}: {key}")
 
 
-@pytest.mark.parametrize("env_id", task_ids())
+@pytest.mark.parametrize("env_id", TASK_IDS)
 def test_make_vec_sync_and_async_equal_single_envs(env_id):
     """Seeded sub-envs of gym.make_vec (both modes) step bit for bit like single envs,
     through a time-limit autoreset (NEXT_STEP)."""
@@ -67,7 +70,7 @@ def test_make_vec_sync_and_async_equal_single_envs(env_id):
             env.close()
 
 
-@pytest.mark.parametrize("env_id", task_ids())
+@pytest.mark.parametrize("env_id", TASK_IDS)
 def test_sb3_subproc_vec_env_equals_dummy_vec_env(env_id):
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_util import make_vec_env
