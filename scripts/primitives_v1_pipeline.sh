@@ -6,6 +6,7 @@
 # classifier (it sees the object at rest before any contact) and the covariation templates
 # (controllers/data/adaptations.npz, recorded on physics v0: the chapter's rule as shipped).
 # Run from a clean checkout (the records keep the commit). About 1 hour on a 2-core machine.
+# DQN_SEEDS (default "0 1 2") names the reaction's training seeds.
 set -euo pipefail
 export MUJOCO_GL=${MUJOCO_GL:-egl}
 RUNS=${RUNS:-runs/primitives-v1}
@@ -15,10 +16,15 @@ ROLL="python scripts/primitive_rollouts.py --workers $W"
 PRIMS="top top_left top_right bottom pinch pinch_left pinch_right slide lateral"
 mkdir -p "$RUNS" "$OUT"
 
-# 1. the learned reaction (DQN, v0's budget), trained beside the rollouts (one core)
-python scripts/train_reaction.py --env softgrasp/ReactiveAdapt-v1 --algo dqn --timesteps 600 --seed 0 \
-       --out $RUNS/reaction/dqn-0 > $RUNS/train_reaction.log 2>&1 &
-TRAIN=$!
+DQN_SEEDS=${DQN_SEEDS:-0 1 2}
+
+# 1. the learned reaction (DQN, v0's budget), one run per seed, trained beside the rollouts (one core each)
+TRAIN=()
+for s in $DQN_SEEDS; do
+  python scripts/train_reaction.py --env softgrasp/ReactiveAdapt-v1 --algo dqn --timesteps 600 --seed $s \
+         --out $RUNS/reaction/dqn-$s > $RUNS/train_reaction-$s.log 2>&1 &
+  TRAIN+=($!)
+done
 
 # 2. exhaustive rollouts of the nine primitives on v0's 110 training configurations -> the kind oracle
 for p in $PRIMS; do
@@ -38,8 +44,8 @@ ADA="--env softgrasp/ReactiveAdapt-v1 --objects $COV --episodes 111 --root-seed 
 $ROLL $ADA --policy adapt:0 --out $RUNS/test/no-reaction.json
 $ROLL $ADA --policy covariation --out $RUNS/test/covariation.json
 $ROLL $ADA --policy correction --out $RUNS/test/correction.json
-wait $TRAIN
-$ROLL $ADA --policy sb3:$RUNS/reaction/dqn-0/model.zip --out $RUNS/test/dqn-0.json
+for pid in "${TRAIN[@]}"; do wait $pid; done
+for s in $DQN_SEEDS; do $ROLL $ADA --policy sb3:$RUNS/reaction/dqn-$s/model.zip --out $RUNS/test/dqn-$s.json; done
 
 # 4. results files, tables, the leaderboards' README and site
 python scripts/primitive_results.py report --runs $RUNS/test --out $OUT/RESULTS.md
