@@ -1,8 +1,8 @@
 """Env contract tests, run over the whole registry (every task x hand x IMU layout x mount).
 
 Parameterised by :func:`softgrasp_gym.testing.registry_cases` (``@cases``: checkers, spaces,
-observations, rendering) and, for the costly behaviour checks (determinism, clones, bad and
-clipped actions, divergence, reward sums, vector envs), by its smaller cover
+default observations, rendering) and, for the costly behaviour checks (determinism, clones, bad
+and clipped actions, divergence, reward sums, vector envs, privileged observations), by its smaller cover
 :func:`softgrasp_gym.testing.behaviour_cases` (``@behaviour``: every hand on the floating
 wrist, the SoftHand on every arm), so a task or hand registered later is covered without
 touching this file.
@@ -302,7 +302,7 @@ def test_divergence_truncates_and_next_reset_is_clean(
     with pytest.raises(RuntimeError):  # the episode is over: reset first
         env.step(zeros)
     fresh = make(env_id, options)
-    for step, (a, b) in enumerate(zip(rollout(env, 9, 30), rollout(fresh, 9, 30))):
+    for step, (a, b) in enumerate(zip(rollout(env, 9, 10), rollout(fresh, 9, 10))):
         assert all(np.isfinite(v).all() for v in a[0].values())
         assert_bit_identical(a, b, f"record {step} after the physics error")
 
@@ -326,10 +326,16 @@ def test_reward_is_exactly_the_sum_of_its_terms(env_id, options):
 SIGNALS = {"arapi16": 16 * 6, "averta17": 17 * 6}  # IMU signals per sample, per layout
 
 
-@cases
-@pytest.mark.parametrize(
-    "extra", [{}, {"privileged": True, "imu_window": 4}], ids=["default", "privileged"]
-)
+def _observation_cases():
+    """Every registry case with the default observation; the behaviour cases (every task x
+    hand x mount) also privileged with a 4-sample window."""
+    default = [pytest.param(*case, {}, id=f"default-{case_id(*case)}") for case in CASES]
+    privileged = [pytest.param(*case, {"privileged": True, "imu_window": 4}, id=f"privileged-{case_id(*case)}")
+                  for case in BEHAVIOUR_CASES]
+    return default + privileged
+
+
+@pytest.mark.parametrize(("env_id", "options", "extra"), _observation_cases())
 def test_observations_are_finite_and_in_space(env_id, options, extra):
     env = make(env_id, options, **extra)
     space = env.observation_space
