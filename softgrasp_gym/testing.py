@@ -112,7 +112,6 @@ PHYSICS_ONLY_VERSIONS = {"softgrasp/GraspLift-v1": "softgrasp/GraspLift-v0",
                          "dual_arm_recovery_v1": "dual_arm_recovery_v0"}
 
 
-
 def _cases(names: Iterable[str]) -> Iterator[tuple[str, dict[str, Any]]]:
     """``(name, options)`` for every name x hand x IMU layout of that hand x mount (the names
     of :data:`PHYSICS_ONLY_VERSIONS`: :data:`PAPER_CASE` only)."""
