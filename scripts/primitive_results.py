@@ -21,6 +21,7 @@ import collections
 import datetime
 import json
 import pathlib
+import re
 import sys
 from importlib.metadata import version
 
@@ -86,6 +87,11 @@ def entry_name(policy: str) -> str:
     return f"{kind}-{pathlib.Path(arg).parent.name if kind == 'sb3' else pathlib.Path(arg).name}"
 
 
+def entry_group(policy: str) -> str | None:
+    """The seeds of one learner form a group (``sb3-dqn-0``, ``sb3-dqn-1`` -> ``sb3-dqn``); the rest stand alone."""
+    return re.sub(r"-\d+$", "", entry_name(policy)) if policy.startswith("sb3:") else None
+
+
 def write_results(run: dict, root: pathlib.Path) -> dict:
     task = TASKS[run["env_id"]]
     spec = load_spec(task, root)
@@ -95,7 +101,7 @@ def write_results(run: dict, root: pathlib.Path) -> dict:
         raise SystemExit(f"{run['policy']}: the rollouts are not the spec's episodes ({task})")
     doc = {
         "schema_version": SCHEMA_VERSION, "task": spec.task, "spec_version": spec.spec_version, "env_id": spec.env_id,
-        "entry": entry_name(run["policy"]), "policy": run["policy"], "group": None,
+        "entry": entry_name(run["policy"]), "policy": run["policy"], "group": entry_group(run["policy"]),
         "versions": {"softgrasp-gym": version("softgrasp-gym"), "mujoco": version("mujoco")},
         "commit": run["commit"], "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "root_seed": spec.root_seed, "seeds": [r["seed"] for r in records], "episodes": len(records),
