@@ -1,12 +1,12 @@
 """Env steps/s against raw MuJoCo physics, per physics version and hand, and the arm mount.
 
-For each physics version (v0, v1, v2; ``--versions``) and hand, three rollouts are timed through ``env.step``
+For each physics version (v0 to v3; ``--versions``) and hand, three rollouts are timed through ``env.step``
 (the full stack: action checks, wrist target, physics, IMU noise and window, slip vibration,
 friction model, labels, reward, info): ``open``, GraspLift with the hand held still and open
 before the object (in the lateral start the thumb rests on the rough cylinder's side);
 ``grasp``, GraspLift's scripted lateral grasp of the rough cylinder (approach, close, lift,
 hold); ``hold``, SlipHold's held grasp after its scripted hand-over (no scenario, nominal
-grip, no tilt; on v2, SlipHold-v1's task with ``physics="v2"``: no SlipHold id pins v2). The same physics is then replayed with bare ``mujoco.mj_step(model, data,
+grip, no tilt; on v2 and v3, SlipHold-v1's task with ``physics="v2"`` or ``"v3"``). The same physics is then replayed with bare ``mujoco.mj_step(model, data,
 nstep)`` from the same initial state, with the recorded actuator, force-limit, mocap,
 friction and applied-force inputs, so both runs integrate the same trajectory with the same
 contacts. ``python ms/step`` is the env's step time less the raw physics' (CPU time): what
@@ -37,9 +37,10 @@ from softgrasp_gym.testing import hand_layouts
 
 OBJECT = "cylinder_rough"
 GRASP = "lateral"
-VERSIONS = ("v0", "v1", "v2")
+VERSIONS = ("v0", "v1", "v2", "v3")
 #: the SlipHold id whose task the ``hold`` rollout runs, per physics version (given as ``physics``)
-HOLD_ENV = {"v0": "softgrasp/SlipHold-v0", "v1": "softgrasp/SlipHold-v1", "v2": "softgrasp/SlipHold-v1"}
+HOLD_ENV = {"v0": "softgrasp/SlipHold-v0", "v1": "softgrasp/SlipHold-v1", "v2": "softgrasp/SlipHold-v1",
+            "v3": "softgrasp/SlipHold-v1"}
 
 
 ROLLOUTS = ("open", "grasp", "hold")

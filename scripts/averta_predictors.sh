@@ -14,6 +14,7 @@
 # The data stage makes DATA's files (kept between runs; an existing file is not remade):
 #   v1 (scripts/train_pretrained.sh's data stage): training root seed 11, 720 trials; test 12, 360
 #   v2: training root seed 31, 1440 trials; test 32, 360 (Averta's 1800 trials, 20 % test)
+#   v3: training root seed 51, 1440 trials; test 52, 360 (as v2, on seeds never used before)
 # STAGES (default "data checks train evaluate") runs a subset; PARALLEL=1 trains and evaluates the
 # three GRUs one after the other instead of side by side (one torch thread each either way).
 set -euo pipefail
@@ -21,7 +22,8 @@ PHYSICS=${PHYSICS:-v2}
 case $PHYSICS in
   v1) TRAIN_SEED=11 TRAIN_N=720 TEST_SEED=12 TEST_N=360 ;;
   v2) TRAIN_SEED=31 TRAIN_N=1440 TEST_SEED=32 TEST_N=360 ;;
-  *) echo "PHYSICS must be v1 or v2, got '$PHYSICS'" >&2; exit 2 ;;
+  v3) TRAIN_SEED=51 TRAIN_N=1440 TEST_SEED=52 TEST_N=360 ;;
+  *) echo "PHYSICS must be v1, v2 or v3, got '$PHYSICS'" >&2; exit 2 ;;
 esac
 DATA=${DATA:-data/$PHYSICS}
 WORKERS=${WORKERS:-2}

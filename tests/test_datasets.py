@@ -129,21 +129,21 @@ def test_generation_runs_and_records_the_chosen_physics(tmp_path, monkeypatch):
     monkeypatch.setattr(trial_module, "run_trial", recording)
     generate("arapi2020", 1, 1, "softhand", tmp_path / "new.h5", progress=False, duration=0.5)
     generate("arapi2020", 1, 1, "softhand", tmp_path / "old.h5", progress=False, duration=0.5, physics="v1")
-    assert ran == ["v2", "v1"]  # the default is the newest physics
-    for name, physics in (("new", "v2"), ("old", "v1")):
+    assert ran == ["v3", "v1"]  # the default is the newest physics
+    for name, physics in (("new", "v3"), ("old", "v1")):
         attrs = load_dataset(tmp_path / f"{name}.h5").attrs
-        assert (attrs["schema_version"], attrs["physics"]) == (SCHEMA_VERSION, physics) == (4, physics)
-    with pytest.raises(GenerationError, match=r"datasets are made on physics \['v1', 'v2'\], got 'v0'"):
+        assert (attrs["schema_version"], attrs["physics"]) == (SCHEMA_VERSION, physics) == (5, physics)
+    with pytest.raises(GenerationError, match=r"datasets are made on physics \['v1', 'v2', 'v3'\], got 'v0'"):
         generate("arapi2020", 1, 1, "softhand", tmp_path / "v0.h5", progress=False, duration=0.5, physics="v0")
     assert not (tmp_path / "v0.h5").exists()
-    with pytest.raises(GenerationError, match="physics='v2', this run has 'v1'"):  # resume checks the physics
+    with pytest.raises(GenerationError, match="physics='v3', this run has 'v1'"):  # resume checks the physics
         generate("arapi2020", 1, 1, "softhand", tmp_path / "new.h5", resume=True, progress=False, duration=0.5,
                  physics="v1")  # fmt: skip
 
 
 def test_trial_env_runs_the_chosen_physics():
     spec = trial_spec("averta2021", 0, 0, "softhand")
-    for physics in ("v1", "v2"):
+    for physics in ("v1", "v2", "v3"):
         env = trial_module.make_trial_env(spec, physics)
         assert env.options.physics.name == physics
         assert env.options.scene == PHYSICS[physics].scene
@@ -328,7 +328,7 @@ def samples():
 def test_sample_files_follow_the_schema(samples):
     for name, data in samples.items():
         a = data.attrs
-        # the samples are physics v1 files of schema 3, which the reader of schema 4 still reads
+        # the samples are physics v1 files of schema 3, which the reader of schema 5 still reads
         assert (a["schema_version"], a["physics"], a["protocol"]) == (3, "v1", name) and 3 in READABLE_SCHEMAS
         assert a["sample_rate"] == 70.0 and a["channels"] == CHANNELS == "ax ay az gx gy gz"
         assert a["hand"] == "softhand" and a["imu_layout"] == {"averta2021": "averta17", "arapi2020": "arapi16"}[name]

@@ -442,7 +442,7 @@ def test_weak_closure_drops_700g_smooth_cylinder():
         assert r["lift"] < LIFT_TARGET  # not held at the target when the episode ends
 
 
-@pytest.mark.parametrize("version", ["v0", "v1", "v2"])
+@pytest.mark.parametrize("version", ["v0", "v1", "v2", "v3"])
 @pytest.mark.parametrize("grasp", ["lateral", "top"])
 def test_stable_grasp_creeps_less_than_1mm_in_5s(grasp, version):
     runs = {seed: scripted_run("cylinder_rough", grasp, 0.2, seed, version=version) for seed in SEEDS}

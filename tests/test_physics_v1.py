@@ -1,4 +1,4 @@
-"""Physics versions (v0 pinned, v1 new) and v1's contact models: the one-way backdrive brake of
+"""Physics versions (v0 pinned, v1-v3 new) and v1's contact models: the one-way backdrive brake of
 the synergy drive and the velocity-strengthening friction, on measured quantities."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from softgrasp_gym.controllers import ScriptedGrasp
 from softgrasp_gym.models.hands import SoftHandSpec
 from softgrasp_gym.models.scene import SceneSpec, build_scene
 from softgrasp_gym.physics.friction import FrictionSpec, VelocityStrengtheningFriction
-from softgrasp_gym.physics.versions import PHYSICS, V1_SCENE, V2_SCENE, PhysicsSpec, resolve_physics
+from softgrasp_gym.physics.versions import PHYSICS, V1_SCENE, V2_SCENE, V3_SCENE, PhysicsSpec, resolve_physics
 from softgrasp_gym.tasks.options import TaskOptions
 
 
@@ -29,14 +29,33 @@ def test_registered_ids_pin_their_physics():
             assert options.physics is PHYSICS[version]
             assert options.scene == PHYSICS[version].scene
             env.close()
-    env = gym.make("softgrasp/GraspLift-v2")
-    assert env.unwrapped.options.physics is PHYSICS["v2"] and env.unwrapped.options.scene == V2_SCENE
-    env.close()
+    for version, scene in (("v2", V2_SCENE), ("v3", V3_SCENE)):
+        env = gym.make(f"softgrasp/GraspLift-{version}")
+        assert env.unwrapped.options.physics is PHYSICS[version] and env.unwrapped.options.scene == scene
+        env.close()
     assert PHYSICS["v0"].scene == SceneSpec() and PHYSICS["v0"].friction is None and PHYSICS["v0"].hands == ()
     assert V1_SCENE.n_substeps == 4 and V1_SCENE.noslip_iterations == 0 and V1_SCENE.integrator == "implicit"
     # v2 is v1 with contacts a third as stiff, nothing else
     assert V2_SCENE == dataclasses.replace(V1_SCENE, contact_timeconst=0.035)
     assert (PHYSICS["v2"].hands, PHYSICS["v2"].friction) == (PHYSICS["v1"].hands, PHYSICS["v1"].friction)
+    # v3 is v2's model with another solve: the sparse Jacobian and a tighter tolerance, nothing else
+    assert V3_SCENE == dataclasses.replace(V2_SCENE, jacobian="sparse", solver_tolerance=1e-10)
+    assert (PHYSICS["v3"].hands, PHYSICS["v3"].friction) == (PHYSICS["v2"].hands, PHYSICS["v2"].friction)
+
+
+def test_scene_solver_settings_reach_the_model():
+    for version, layout, tolerance in (("v2", mujoco.mjtJacobian.mjJAC_AUTO, 1e-8),
+                                       ("v3", mujoco.mjtJacobian.mjJAC_SPARSE, 1e-10)):  # fmt: skip
+        spec, _ = build_scene("softhand", "averta17", "cylinder_rough", scene=PHYSICS[version].scene)
+        model = spec.compile()
+        assert (model.opt.jacobian, model.opt.tolerance) == (layout, tolerance)
+
+
+@pytest.mark.parametrize("field, bad", [("jacobian", "csr"), ("jacobian", None), ("solver_tolerance", 0.0),
+                                        ("solver_tolerance", float("nan")), ("solver_tolerance", 1.0)])
+def test_scene_spec_rejects_bad_solver_settings(field, bad):
+    with pytest.raises(ValueError, match=field):
+        SceneSpec(**{field: bad})
 
 
 def test_explicit_options_win_over_the_version():
@@ -51,7 +70,7 @@ def test_explicit_options_win_over_the_version():
     assert TaskOptions(hand="rbo", physics="v1").hand_builder().name == "rbo"
 
 
-@pytest.mark.parametrize("bad", ["v3", "", None, 1, SceneSpec()])
+@pytest.mark.parametrize("bad", ["v4", "", None, 1, SceneSpec()])
 def test_unknown_physics_is_an_error_naming_it(bad):
     with pytest.raises(ValueError, match="physics"):
         resolve_physics(bad)

@@ -5,7 +5,7 @@ Every trial is a :class:`TrialSpec` derived from one root seed: trial ``i`` gets
 the protocol's choices (object, grasp) and whose second seeds the env. The same root seed
 therefore gives the same trials, whatever the number of workers or the order in which they
 run. Trials run on the GraspLift version of the chosen physics (:data:`TRIAL_ENVS`; the
-default :data:`DEFAULT_PHYSICS`, ``v2``).
+default :data:`DEFAULT_PHYSICS`, ``v3``).
 
 | protocol | objects and grasps | layout | scenarios (labels come from the simulation) |
 |---|---|---|---|
@@ -53,8 +53,8 @@ DURATION_RANGE = (1 / 70, 600.0)
 LIFT_SPEED = 0.03  # m/s, the scripted arm's lift in every protocol
 EVERYDAY_GROUP = "everyday"
 #: the env a protocol's trials run on, per physics version a dataset can be made on
-TRIAL_ENVS = {"v1": "softgrasp/GraspLift-v1", "v2": "softgrasp/GraspLift-v2"}
-DEFAULT_PHYSICS = "v2"
+TRIAL_ENVS = {"v1": "softgrasp/GraspLift-v1", "v2": "softgrasp/GraspLift-v2", "v3": "softgrasp/GraspLift-v3"}
+DEFAULT_PHYSICS = "v3"
 
 #: Motor force fractions that make the everyday protocol's weak-closure trials slip.
 SLIP_EFFORT = (0.12, 0.3)

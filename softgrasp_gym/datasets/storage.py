@@ -1,11 +1,13 @@
 """HDF5 storage of labelled IMU datasets: the file layout, part files and the reader.
 
-File layout (``schema_version`` 4; HDF5 file format 1.10 or later)::
+File layout (``schema_version`` 5; HDF5 file format 1.10 or later)::
 
     /                           root attributes:
-        schema_version          int, 4 (2 added lift_speed; 3: physics v1, weak_ramp, pull_force, pull_delay;
-                                4: physics v1 or v2, the layout unchanged). Files of schema 3 are read too.
-        physics                 the physics version the trials ran on ("v1": GraspLift-v1, "v2": GraspLift-v2)
+        schema_version          int, 5 (2 added lift_speed; 3: physics v1, weak_ramp, pull_force, pull_delay;
+                                4: physics v1 or v2; 5: v1, v2 or v3; the layout unchanged since 3). Files of
+                                schemas 3 and 4 are read too.
+        physics                 the physics version the trials ran on ("v1": GraspLift-v1, "v2": GraspLift-v2,
+                                "v3": GraspLift-v3)
         protocol                "arapi2020" | "averta2021" | "everyday"
         hand                    "softhand" | "rbo" | ...
         imu_layout              "arapi16" | "averta17"
@@ -60,10 +62,10 @@ import numpy as np
 
 from softgrasp_gym.io import atomic_path
 
-SCHEMA_VERSION = 4
-#: the schema versions the reader accepts (3, physics v1 only, has schema 4's layout) and the
-#: physics versions a file of each can be made on
-SCHEMA_PHYSICS = {3: ("v1",), 4: ("v1", "v2")}
+SCHEMA_VERSION = 5
+#: the schema versions the reader accepts (all share one layout) and the physics versions a file
+#: of each can be made on
+SCHEMA_PHYSICS = {3: ("v1",), 4: ("v1", "v2"), 5: ("v1", "v2", "v3")}
 READABLE_SCHEMAS = tuple(SCHEMA_PHYSICS)
 #: HDF5 format bounds: 1.10 features (compact chunk indexes: ~20 kB less per trial)
 LIBVER = ("v110", "latest")

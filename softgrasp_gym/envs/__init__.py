@@ -22,6 +22,7 @@ TASKS: tuple[tuple[str, str, int], ...] = (
     ("softgrasp/PrimitiveSelect-v1", "softgrasp_gym.envs.primitive_select:PrimitiveSelectEnv", 1400),
     ("softgrasp/ReactiveAdapt-v1", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptEnv", 1100),
     ("softgrasp/ReactiveAdaptContinuous-v1", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptContinuousEnv", 1100),
+    ("softgrasp/GraspLift-v3", "softgrasp_gym.envs.grasp_lift:GraspLiftEnv", 700),
 )
 
 #: Registration keyword arguments: the physics version each id is pinned to
@@ -42,6 +43,7 @@ KWARGS: dict[str, dict] = {
     "softgrasp/ReactiveAdapt-v1": {"physics": "v2"},
     "softgrasp/ReactiveAdaptContinuous-v0": {"physics": "v0"},
     "softgrasp/ReactiveAdaptContinuous-v1": {"physics": "v2"},
+    "softgrasp/GraspLift-v3": {"physics": "v3"},  # GraspLift-v2's model, solved faster (the datasets' physics v3)
 }
 
 

@@ -35,6 +35,12 @@ INTEGRATORS = {
     "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
 }
+#: MuJoCo's constraint Jacobian layouts: ``auto`` is dense below 60 degrees of freedom
+JACOBIANS = {
+    "auto": mujoco.mjtJacobian.mjJAC_AUTO,
+    "dense": mujoco.mjtJacobian.mjJAC_DENSE,
+    "sparse": mujoco.mjtJacobian.mjJAC_SPARSE,
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -48,12 +54,18 @@ class SceneSpec:
     impratio: float = 200.0  # frictional stiffness relative to normal: stops held objects creeping
     contact_timeconst: float = 0.02  # s, contact stiffness (MuJoCo solref); 0.01 ejects falling objects
     solver_iterations: int = 50
+    solver_tolerance: float = 1e-8  # MuJoCo's: the solver stops once the cost improves less than this
     noslip_iterations: int = 20  # removes the residual creep of soft friction from held objects
     integrator: str = "implicitfast"  # MuJoCo's: "euler", "implicit" or "implicitfast"
+    jacobian: str = "auto"  # MuJoCo's constraint Jacobian layout: "auto", "dense" or "sparse"
 
     def __post_init__(self) -> None:
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator {self.integrator!r}; expected one of {sorted(INTEGRATORS)}")
+        if self.jacobian not in JACOBIANS:
+            raise ValueError(f"unknown jacobian {self.jacobian!r}; expected one of {sorted(JACOBIANS)}")
+        if not 0.0 < self.solver_tolerance < 1.0:
+            raise ValueError(f"solver_tolerance must be in (0, 1), got {self.solver_tolerance!r}")
         if self.n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {self.n_substeps}")
         if self.wrist_timeconst < 2.0 / (IMU_RATE_HZ * self.n_substeps):
@@ -174,8 +186,10 @@ def compose_scene(
     spec.option.timestep = scene.timestep
     spec.option.integrator = INTEGRATORS[scene.integrator]
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.jacobian = JACOBIANS[scene.jacobian]
     spec.option.impratio = scene.impratio
     spec.option.iterations = scene.solver_iterations
+    spec.option.tolerance = scene.solver_tolerance
     spec.option.noslip_iterations = scene.noslip_iterations
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
     spec.visual.global_.offwidth = 640

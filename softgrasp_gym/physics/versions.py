@@ -1,8 +1,8 @@
 """Physics versions: the scene settings, hand parameters and contact models an env runs on.
 
-A task's ``physics`` option names one (``"v0"``, ``"v1"``, ``"v2"``) or is a :class:`PhysicsSpec`.
+A task's ``physics`` option names one (``"v0"`` to ``"v3"``) or is a :class:`PhysicsSpec`.
 The registered envs pin theirs (``GraspLift-v0`` runs ``"v0"``, ``GraspLift-v1`` ``"v1"``,
-``GraspLift-v2`` ``"v2"``),
+``GraspLift-v2`` ``"v2"``, ``GraspLift-v3`` ``"v3"``),
 so a physics change is a new version, never an edit of an old one. Explicit options win: a
 ``scene=SceneSpec(...)`` or a hand given as a spec instance (``hand=SoftHandSpec(...)``) is
 used as given; a hand given by name takes the version's parameters for it.
@@ -12,6 +12,7 @@ used as given; a hand given by name takes the version's parameters for it.
 | ``v0`` | the first release: 7 substeps (2.04 ms), ``impratio`` 200, 20 noslip iterations, Coulomb friction, a fully backdrivable synergy motor |
 | ``v1`` | failures that develop: the SoftHand's drive resists being backdriven (:attr:`SoftHandSpec.backdrive_damping`), the pads' friction rises with sliding speed (:mod:`softgrasp_gym.physics.friction`), and cheaper contacts (see :data:`V1_SCENE`) |
 | ``v2`` | v1 with compliant pads: contacts a third as stiff (see :data:`V2_SCENE`), so that a grasp that loses its hold lets go over a second instead of popping the object out |
+| ``v3`` | v2's model solved faster and closer: MuJoCo's sparse constraint Jacobian and a solver tolerance of 1e-10 (see :data:`V3_SCENE`) |
 """
 
 from __future__ import annotations
@@ -75,6 +76,15 @@ V1_SCENE = SceneSpec(n_substeps=4, impratio=1000.0, noslip_iterations=0, integra
 #: 20 ms) crept 1.5 mm; a solver tolerance of 1e-6 instead of 1e-8 crept 1.5-5.8 mm.
 V2_SCENE = dataclasses.replace(V1_SCENE, contact_timeconst=0.035)
 
+#: v3's simulation settings (measured in the README's "Physics v3"): v2's model (the same
+#: bodies, contacts, friction law and drive), solved with the sparse constraint Jacobian, which
+#: MuJoCo's ``auto`` leaves dense below 60 degrees of freedom (the SoftHand scene has 31): a
+#: held grasp's step takes 0.6 of the dense one's time. The solver stops at a cost improvement
+#: of 1e-10 instead of 1e-8, which costs no measurable time and halves a held object's creep
+#: (median 0.17 instead of 0.35 mm in 5 s over 80 fresh grasps): that creep is partly the
+#: unconverged solve's, as v2's sweep found when a looser 1e-6 let grasps creep millimetres.
+V3_SCENE = dataclasses.replace(V2_SCENE, jacobian="sparse", solver_tolerance=1e-10)
+
 PHYSICS: dict[str, PhysicsSpec] = {
     "v0": PhysicsSpec("v0"),
     "v1": PhysicsSpec(
@@ -86,6 +96,12 @@ PHYSICS: dict[str, PhysicsSpec] = {
     "v2": PhysicsSpec(
         "v2",
         scene=V2_SCENE,
+        hands=(("softhand", SoftHandSpec(backdrive_damping=1000.0)),),
+        friction=FrictionSpec(),
+    ),
+    "v3": PhysicsSpec(
+        "v3",
+        scene=V3_SCENE,
         hands=(("softhand", SoftHandSpec(backdrive_damping=1000.0)),),
         friction=FrictionSpec(),
     ),

@@ -79,7 +79,10 @@ class GraspLift(Task):
             Failures develop over time instead of letting go at once; same spaces and rewards.
         v2: physics v2 (``physics="v2"``): v1 with compliant pads, contacts a third as stiff
             (a 35 ms contact time constant instead of 20 ms); a grasp that loses its hold lets
-            go over a second or more; same spaces and rewards. The datasets' default.
+            go over a second or more; same spaces and rewards.
+        v3: physics v3 (``physics="v3"``): v2's model solved with the sparse constraint
+            Jacobian and a 1e-10 solver tolerance, about 1.5x faster; the same failures
+            (README, "Physics v3"); same spaces and rewards. The datasets' default.
     """
 
     reward_terms = ("reach", "contact", "lift", "hold", "success", "drop", "control")

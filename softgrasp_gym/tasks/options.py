@@ -76,7 +76,7 @@ class TaskOptions:
             :class:`SlipVibrationSpec`.
         scene: simulation settings (substeps, impedance, solver); ``None`` takes the
             physics version's.
-        physics: the physics version, ``"v0"``, ``"v1"`` or ``"v2"`` (registered envs pin theirs), or a
+        physics: the physics version, ``"v0"`` to ``"v3"`` (registered envs pin theirs), or a
             :class:`PhysicsSpec`: scene settings, the parameters of hands given by name, the
             friction model (:mod:`softgrasp_gym.physics.versions`).
     """
