@@ -3,7 +3,7 @@ the committed evaluations (docs/predictors/VERSION/softhand-averta17-VERSION-gru
 PHYSICS=VERSION scripts/averta_predictors.sh), beside the previous version's GRUs' and the
 paper's figures.
 
-Run from the repository root: python scripts/model_card_physics_tables.py --physics v2
+Run from the repository root: python scripts/model_card_physics_tables.py --physics v3
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ PAPER = {1: 87.0, 2: 84.0, 3: 76.0}
 VERSIONS = {
     "v1": ("360 trials, root seed 12", "v0", "softhand-averta17-gru{d}", "103 segments"),
     "v2": ("360 trials, root seed 32", "v1", "v1/softhand-averta17-v1-gru{d}", "353-360 segments"),
+    "v3": ("360 trials, root seed 52", "v2", "v2/softhand-averta17-v2-gru{d}", "356-360 segments"),
 }
 
 
@@ -43,7 +44,7 @@ def _s(v: float | None) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--physics", default="v2", choices=sorted(VERSIONS))
+    parser.add_argument("--physics", default="v3", choices=sorted(VERSIONS))
     version = parser.parse_args().physics
     test, old, old_dir, old_segments = VERSIONS[version]
     new = {d: _load(EVAL / version / f"softhand-averta17-{version}-gru{d}") for d in (1, 2, 3)}

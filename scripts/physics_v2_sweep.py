@@ -1,21 +1,23 @@
-"""The development sweep behind physics v2 (issue 11): contact settings against how fast a
-grasp lets go and how much a stable grasp creeps.
+"""The development sweeps behind physics v2 and v3 (issue 11): contact and solver settings
+against how fast a grasp lets go, how much a stable grasp creeps, and what it costs.
 
 For each variant of physics v1 (``VARIANTS``), on a development root seed (default 901, never a
 dataset's): the averta2021 trials of the SoftHand (the dataset code path, 11 s each), all of
 them or one (object, grasp) cell, reporting the class counts and the onset -> drop median per
 cell over the failures with a drop; and, with ``--creep``, the creep test of
 ``tests/test_physics.py`` (:func:`softgrasp_gym.testing.scripted_grasp_run`: 200 g rough
-cylinder, seeds 0-9, the largest displacement in the palm frame over 5 s after a 1 s
-settling; bound 1 mm).
+cylinder, seeds 0-9 or ``--creep-seeds``, the largest displacement in the palm frame over 5 s
+after a 1 s settling; bound 1 mm), with the process CPU time its grasps took (``--n 0`` runs
+only the creep test).
 
 Variants change the scene's ``SceneSpec`` fields or, for settings it has no field for (the
-contact damping ratio, an explicit stiffness and damping, the solver tolerance, the objects'
-rolling friction), patch the scene builder in the worker processes; none of them is a
-shipped physics but ``v1`` and ``contact_timeconst=0.035`` (v2).
+contact damping ratio, an explicit stiffness and damping, the objects' rolling friction), patch the scene builder in the worker processes; none of them is a
+shipped physics but ``v1``, ``v2`` and ``v3`` (v2 with the sparse constraint Jacobian and a 1e-10
+solver tolerance).
 
     python scripts/physics_v2_sweep.py --variant v2 --n 80
     python scripts/physics_v2_sweep.py --variant dampratio_2 --n 48 --cell handle_sphere_rough:top --creep
+    python scripts/physics_v2_sweep.py --variant v3 --n 0 --creep --creep-seeds 100:140 --workers 1
 """
 
 from __future__ import annotations
@@ -25,6 +27,9 @@ import concurrent.futures
 import dataclasses
 import math
 import statistics
+import time
+
+import numpy as np
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.datasets.protocols import AVERTA_GRASPS, trial_spec
@@ -46,7 +51,13 @@ VARIANTS: dict[str, tuple[dict, dict, dict]] = {
     "solimp_wide": ({}, {"solimp": (0.9, 0.99, 0.004, 0.5, 2.0)}, {}),
     "rolling_0.02": ({}, {"rolling_friction": 0.02}, {}),
     "strengthening_0.8": ({}, {}, {"strengthening": 0.8}),
-    "v2_tolerance_1e-6": ({"contact_timeconst": 0.035}, {"tolerance": 1e-6}, {}),
+    "v2_tolerance_1e-6": ({"contact_timeconst": 0.035, "solver_tolerance": 1e-6}, {}, {}),
+    # physics v3's sweep: v2's model, other solves
+    "v2_sparse": ({"contact_timeconst": 0.035, "jacobian": "sparse"}, {}, {}),
+    "v2_tolerance_1e-10": ({"contact_timeconst": 0.035, "solver_tolerance": 1e-10}, {}, {}),
+    "v3": ({"contact_timeconst": 0.035, "jacobian": "sparse", "solver_tolerance": 1e-10}, {}, {}),
+    "v3_3substeps": ({"contact_timeconst": 0.035, "jacobian": "sparse", "solver_tolerance": 1e-10, "n_substeps": 3},
+                     {}, {}),
 }
 
 
@@ -87,8 +98,6 @@ def _patch_builder(patches: dict) -> None:
             spec.default.geom.solref = list(patches["solref"])
         if "solimp" in patches:
             spec.default.geom.solimp = list(patches["solimp"])
-        if "tolerance" in patches:
-            spec.option.tolerance = patches["tolerance"]
 
     scene._configure = patched
 
@@ -104,27 +113,44 @@ def _trial(args: tuple[str, int, int]) -> dict:
             "onset": labels.onset_time, "drop": labels.drop_time}  # fmt: skip
 
 
-def _creep(args: tuple[str, str, int]) -> float | None:
-    """The creep test's figure (mm) for one grasp and seed; None if the grasp did not hold."""
+def _creep(args: tuple[str, str, int]) -> tuple[float | None, float]:
+    """The creep test's figure (mm) for one grasp and seed (None if the grasp did not hold), and
+    the CPU seconds the episode took."""
     name, grasp, seed = args
-    run = scripted_grasp_run("cylinder_rough", grasp, 0.2, seed, physics=physics_of(name))
-    return run["creep_mm"] if run["success"] else None
+    physics = physics_of(name)
+    start = time.process_time()
+    run = scripted_grasp_run("cylinder_rough", grasp, 0.2, seed, physics=physics)
+    return (run["creep_mm"] if run["success"] else None), time.process_time() - start
+
+
+def _seed_range(text: str) -> range:
+    start, _, stop = text.partition(":")
+    seeds = range(int(start), int(stop))
+    if not seeds or seeds.start < 0:
+        raise ValueError(f"expected START:STOP with 0 <= START < STOP, got {text!r}")
+    return seeds
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--variant", required=True, choices=sorted(VARIANTS))
-    parser.add_argument("--n", type=int, default=80, help="trials (of --cell, if given)")
+    parser.add_argument("--n", type=int, default=80, help="trials (of --cell, if given); 0: the creep test only")
     parser.add_argument("--seed", type=int, default=901, help="development root seed")
     parser.add_argument("--cell", default=None, help="only trials of OBJECT:GRASP")
-    parser.add_argument("--creep", action="store_true", help="also run the creep test's 20 grasps")
+    parser.add_argument("--creep", action="store_true", help="also run the creep test's grasps (both grasps per seed)")
+    parser.add_argument("--creep-seeds", default="0:10", metavar="START:STOP",
+                        help="the creep test's episode seeds (default 0:10, the test's)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     cells = sorted(f"{obj}:{grasp}" for grasp, entries in AVERTA_GRASPS.items() for obj, _ in entries)
     if args.cell is not None and args.cell not in cells:
         parser.error(f"--cell: unknown cell {args.cell!r}; the averta2021 cells are {cells}")
-    if args.n < 1:
-        parser.error(f"--n: must be a positive number of trials, got {args.n}")
+    if args.n < 0 or (args.n == 0 and not args.creep):
+        parser.error(f"--n: must be a positive number of trials (0 only with --creep), got {args.n}")
+    try:
+        creep_seeds = _seed_range(args.creep_seeds)
+    except ValueError as error:
+        parser.error(f"--creep-seeds: {error}")
     indices, i = [], 0
     while len(indices) < args.n:
         spec = trial_spec("averta2021", i, args.seed, "softhand")
@@ -133,7 +159,7 @@ def main() -> None:
         i += 1
     with concurrent.futures.ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(_trial, [(args.variant, args.seed, k) for k in indices]))
-        creep = {grasp: list(pool.map(_creep, [(args.variant, grasp, s) for s in range(10)]))
+        creep = {grasp: list(pool.map(_creep, [(args.variant, grasp, s) for s in creep_seeds]))
                  for grasp in (("lateral", "top") if args.creep else ())}  # fmt: skip
     classes = {}
     for row in rows:
@@ -142,14 +168,19 @@ def main() -> None:
     fails = [r for r in rows if r.get("failed") and r.get("drop") is not None and not math.isnan(r["drop"])]
     lead = [r["drop"] - r["onset"] for r in fails]
     median = f"{statistics.median(lead):.2f} s" if lead else "n/a"
-    print(f"{args.variant}: {len(rows)} trials of root seed {args.seed}{' (' + args.cell + ')' if args.cell else ''}; "
-          f"classes {classes}; onset -> drop median {median} over {len(fails)} failures with a drop")  # fmt: skip
+    if rows:
+        print(f"{args.variant}: {len(rows)} trials of root seed {args.seed}{' (' + args.cell + ')' if args.cell else ''}; "
+              f"classes {classes}; onset -> drop median {median} over {len(fails)} failures with a drop")  # fmt: skip
     for cell in sorted({r["cell"] for r in fails}):
         values = [r["drop"] - r["onset"] for r in fails if r["cell"] == cell]
         print(f"  {cell:32s} {len(values):3d} failures, median {statistics.median(values):.2f} s")
-    for grasp, values in creep.items():
-        held = [v for v in values if v is not None]
-        print(f"  creep, {grasp}: {len(held)}/10 held, max {max(held):.2f} mm: " + " ".join(f"{v:.2f}" for v in held))
+    for grasp, runs in creep.items():
+        held = np.array([v for v, _ in runs if v is not None])
+        cpu = sum(t for _, t in runs)
+        summary = (f"median {np.median(held):.2f}, p90 {np.percentile(held, 90):.2f}, max {held.max():.2f} mm, "
+                   f"{int((held >= 1.0).sum())} at or above 1 mm" if held.size else "none held")  # fmt: skip
+        print(f"  creep, {grasp}, seeds {args.creep_seeds}: {held.size}/{len(runs)} held; {summary}; "
+              f"{cpu:.1f} CPU s for the {len(runs)} episodes: " + " ".join(f"{v:.2f}" for v in held))
 
 
 if __name__ == "__main__":
