@@ -179,7 +179,7 @@ def main() -> None:
         cpu = sum(t for _, t in runs)
         summary = (f"median {np.median(held):.2f}, p90 {np.percentile(held, 90):.2f}, max {held.max():.2f} mm, "
                    f"{int((held >= 1.0).sum())} at or above 1 mm" if held.size else "none held")  # fmt: skip
-        print(f"  creep, {grasp}, seeds {args.creep_seeds}: {held.size}/{len(runs)} held; {summary}; "
+        print(f"{args.variant}: creep, {grasp}, seeds {args.creep_seeds}: {held.size}/{len(runs)} held; {summary}; "
               f"{cpu:.1f} CPU s for the {len(runs)} episodes: " + " ".join(f"{v:.2f}" for v in held))
 
 

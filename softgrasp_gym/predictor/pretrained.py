@@ -33,6 +33,10 @@ PRETRAINED: dict[str, str] = {
     "softhand-averta17-v2-gru1": "SoftHand, averta17 glove, physics v2: Averta 2021 GRU, delta 1 s, success/central/lateral",
     "softhand-averta17-v2-gru2": "SoftHand, averta17 glove, physics v2: Averta 2021 GRU, delta 2 s, success/central/lateral",
     "softhand-averta17-v2-gru3": "SoftHand, averta17 glove, physics v2: Averta 2021 GRU, delta 3 s, success/central/lateral",
+    # physics v3 (GraspLift-v3, dataset schema 5): trained on the v3 averta2021 file (1440 trials, root seed 51)
+    "softhand-averta17-v3-gru1": "SoftHand, averta17 glove, physics v3: Averta 2021 GRU, delta 1 s, success/central/lateral",
+    "softhand-averta17-v3-gru2": "SoftHand, averta17 glove, physics v3: Averta 2021 GRU, delta 2 s, success/central/lateral",
+    "softhand-averta17-v3-gru3": "SoftHand, averta17 glove, physics v3: Averta 2021 GRU, delta 3 s, success/central/lateral",
     # physics v1: Arapi 2020's classifier for paper 1's three columns (200 training trials per hand)
     "softhand-arapi16-v1-classifier": "SoftHand, arapi16 glove, physics v1: Arapi 2020 whole-trial success/failure classifier",
     "rbo-arapi16-v1-classifier": "RBO hand, arapi16 glove, physics v1: Arapi 2020 whole-trial success/failure classifier",
@@ -62,6 +66,9 @@ PRETRAINED_SHA256: dict[str, str] = {
     "softhand-averta17-v2-gru1": "a59ce417f69feb63154efa921ab6997be19eb0b82d146de8f245ee0850b9346e",
     "softhand-averta17-v2-gru2": "b25e2ed45d9feb6f0286667be351df4b6bd6a5175f1c611ae1e83e1878069833",
     "softhand-averta17-v2-gru3": "5f79baf459072e1796ad88a3af68b420840852ff7ae17e96723b810b75d7d1be",
+    "softhand-averta17-v3-gru1": "09e091b907ab168cf7e3af773d04924c907c108f39aa02c04a07db7001808da0",
+    "softhand-averta17-v3-gru2": "f56f36677600122fc217077b43ada90e784c109e26752f3a660dc67f4e9ca213",
+    "softhand-averta17-v3-gru3": "e916948da5d2280b7cefb87f5124f128eb6e647ffd2ca73400b21ea0156ab29a",
     "softhand-arapi16-v1-classifier": "89656da723a775f463591ec23a91ae6592a62a2ef7daf66fb30e9f79b54ea654",
     "rbo-arapi16-v1-classifier": "968f881d12f8acea767a750aea6695fdb77cd485aa8bbe29f81c2957738d2ac9",
     "mixed-arapi16-v1-classifier": "0c1d9b87cc8837ce94c9189c1ce61cf4e89b82cf631e3c0db7799a3222be1771",
