@@ -78,11 +78,12 @@ V2_SCENE = dataclasses.replace(V1_SCENE, contact_timeconst=0.035)
 
 #: v3's simulation settings (measured in the README's "Physics v3"): v2's model (the same
 #: bodies, contacts, friction law and drive), solved with the sparse constraint Jacobian, which
-#: MuJoCo's ``auto`` leaves dense below 60 degrees of freedom (the SoftHand scene has 31): a
-#: held grasp's step takes 0.6 of the dense one's time. The solver stops at a cost improvement
-#: of 1e-10 instead of 1e-8, which costs no measurable time and halves a held object's creep
-#: (median 0.17 instead of 0.35 mm in 5 s over 80 fresh grasps): that creep is partly the
-#: unconverged solve's, as v2's sweep found when a looser 1e-6 let grasps creep millimetres.
+#: MuJoCo's ``auto`` leaves dense below 60 degrees of freedom (the SoftHand scene has 31): 1.88x
+#: the bare ``mj_step`` rate on a held grasp (``benchmarks/solver_options.py``). The solver stops
+#: at a cost improvement of 1e-10 instead of 1e-8, which costs no time (there it takes 4.5
+#: iterations per step instead of 6.6) and halves a held object's creep (median 0.17 instead of
+#: 0.32-0.37 mm in 5 s over 80 fresh grasps): that creep is partly the unconverged solve's, as
+#: v2's sweep found when a looser 1e-6 let grasps creep millimetres.
 V3_SCENE = dataclasses.replace(V2_SCENE, jacobian="sparse", solver_tolerance=1e-10)
 
 PHYSICS: dict[str, PhysicsSpec] = {
