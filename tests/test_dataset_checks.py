@@ -14,6 +14,7 @@ import pytest
 from softgrasp_gym.datasets.checks import (
     MASS_BIN,
     bootstrap_median,
+    class_by_cell,
     class_mix,
     metadata_key,
     metadata_lookup,
@@ -59,6 +60,23 @@ def test_onset_to_drop_and_class_mix_read_the_labels():
         assert sum(objects.values()) == mix.counts[label]
 
 
+def test_class_by_cell_counts_each_cell_and_averages_what_its_classes_drew():
+    data = load_dataset(DATA / "sample_averta2021.h5")
+    cells = class_by_cell(data)
+    assert sum(sum(c.counts.values()) for c in cells) == len(data)
+    assert len({(c.grasp, c.object) for c in cells}) == len(cells)
+    for cell in cells:
+        trials = [t for t in data if (t.meta["grasp"], t.meta["object"]) == (cell.grasp, cell.object)]
+        for label, n in cell.counts.items():
+            mine = [t.meta["scenario_params"] for t in trials if (t.meta["class3"] or "none") == label]
+            assert len(mine) == n
+            for name in ("effort_fraction", "pull_force"):  # every averta2021 trial draws both
+                assert cell.means[label][name] == pytest.approx(np.mean([p[name] for p in mine]))
+        assert cell.summary().startswith(f"{cell.grasp} {cell.object} ({len(trials)}): ")
+    arapi = class_by_cell(load_dataset(DATA / "sample_arapi2020.h5"))
+    assert all(not values for c in arapi for values in c.means.values())  # a tether draws neither
+
+
 def _meta(obj, mass, scenario="sag_pull", grasp="top"):
     return {"object": obj, "scenario": scenario, "grasp": grasp, "mass": mass}
 
@@ -102,6 +120,7 @@ def test_cli_info_and_cross_file_baseline(tmp_path):
     info = _softgrasp("info", "--data", str(sample))
     assert info.returncode == 0, info.stderr
     assert "class mix over 16 trials" in info.stdout and "onset -> drop" in info.stdout
+    assert "by grasp and object" in info.stdout and "pull_force" in info.stdout
     same = _softgrasp("baseline", "--data", str(sample), "--train", str(sample))
     assert same.returncode == 2 and "share root seed" in same.stderr
     other = tmp_path / "other_seed.h5"

@@ -122,6 +122,46 @@ class ClassMix:
         return f"class mix over {self.n} trials: " + ", ".join(parts) + (f"; {objects}" if objects else "")
 
 
+#: scenario parameters :func:`class_by_cell` averages per class, when the trials drew them
+CELL_PARAMETERS = ("effort_fraction", "pull_force")
+
+
+@dataclasses.dataclass
+class CellClasses:
+    """One (grasp, object) cell: its trials' classes and what they drew, by class."""
+
+    grasp: str
+    object: str
+    counts: dict[str, int]
+    means: dict[str, dict[str, float]]  # class -> scenario parameter -> mean over its trials
+
+    def summary(self) -> str:
+        def drawn(label: str) -> str:
+            values = self.means.get(label, {})
+            return "".join(f", {name} {value:.2f}" for name, value in values.items())
+
+        parts = [f"{label} {n}{drawn(label)}" for label, n in self.counts.items()]
+        return f"{self.grasp} {self.object} ({sum(self.counts.values())}): " + "; ".join(parts)
+
+
+def class_by_cell(dataset: Dataset) -> list[CellClasses]:
+    """The classes of each (grasp, object) cell and, per class, the mean of each drawn
+    scenario parameter (:data:`CELL_PARAMETERS`): whether, within a cell, what the trial drew
+    (a deeper sag, a stronger pull) decides the class, or the cell does."""
+    cells: dict[tuple[str, str], dict[str, list[dict]]] = {}
+    for t in dataset:
+        label = t.meta["class3"] or "none"
+        cells.setdefault((t.meta["grasp"], t.meta["object"]), {}).setdefault(label, []).append(
+            t.meta.get("scenario_params") or {})
+    out = []
+    for (grasp, obj), by_class in sorted(cells.items()):
+        means = {label: {name: float(np.mean([p[name] for p in params]))
+                         for name in CELL_PARAMETERS if all(name in p for p in params)}
+                 for label, params in sorted(by_class.items())}  # fmt: skip
+        out.append(CellClasses(grasp, obj, {label: len(v) for label, v in sorted(by_class.items())}, means))
+    return out
+
+
 def class_mix(dataset: Dataset) -> ClassMix:
     """3-class counts (a failure of unknown direction counts as ``"none"``) and their objects."""
     counts: dict[str, int] = {}

@@ -170,9 +170,12 @@ def _info(args, data) -> int:
           f"layout {a['imu_layout']}, root seed {a['root_seed']}, {len(data)}/{a['n_trials']} trials stored, "
           f"{len(data.skipped)} skipped {[s['index'] for s in data.skipped] or ''}")  # fmt: skip
     print(f"class2: {data.class_counts('class2')}; class3: {data.class_counts('class3')}")
-    from softgrasp_gym.datasets.checks import class_mix, onset_to_drop
+    from softgrasp_gym.datasets.checks import class_by_cell, class_mix, onset_to_drop
 
     print(class_mix(data).summary())
+    print("by grasp and object (trials; per class: count and the mean drawn parameters):")
+    for cell in class_by_cell(data):
+        print("  " + cell.summary())
     print(onset_to_drop(data).summary())
     print(f"softgrasp-gym {a['package_version']}, MuJoCo {a['mujoco_version']}, {a['sample_rate']} Hz, "
           f"{a['duration']} s per trial, channels {a['channels']!r}")  # fmt: skip
