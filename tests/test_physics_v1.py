@@ -52,7 +52,8 @@ def test_scene_solver_settings_reach_the_model():
 
 
 @pytest.mark.parametrize("field, bad", [("jacobian", "csr"), ("jacobian", None), ("solver_tolerance", 0.0),
-                                        ("solver_tolerance", float("nan")), ("solver_tolerance", 1.0)])
+                                        ("solver_tolerance", float("nan")), ("solver_tolerance", 1.0),
+                                        ("solver_tolerance", "1e-8"), ("solver_tolerance", True)])
 def test_scene_spec_rejects_bad_solver_settings(field, bad):
     with pytest.raises(ValueError, match=field):
         SceneSpec(**{field: bad})

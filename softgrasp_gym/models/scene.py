@@ -64,8 +64,9 @@ class SceneSpec:
             raise ValueError(f"unknown integrator {self.integrator!r}; expected one of {sorted(INTEGRATORS)}")
         if self.jacobian not in JACOBIANS:
             raise ValueError(f"unknown jacobian {self.jacobian!r}; expected one of {sorted(JACOBIANS)}")
-        if not 0.0 < self.solver_tolerance < 1.0:
-            raise ValueError(f"solver_tolerance must be in (0, 1), got {self.solver_tolerance!r}")
+        tolerance = self.solver_tolerance
+        if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not 0.0 < tolerance < 1.0:
+            raise ValueError(f"solver_tolerance must be a number in (0, 1), got {tolerance!r}")
         if self.n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {self.n_substeps}")
         if self.wrist_timeconst < 2.0 / (IMU_RATE_HZ * self.n_substeps):
