@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# One physics version (issue 11; PHYSICS=v1 or v2, default v2): the arapi2020 files of paper 1's
+# One physics version (issue 11; PHYSICS=v1, v2 or v3, default v2): the arapi2020 files of paper 1's
 # three columns (SoftHand, RBO hand, both merged), their dataset checks, and Arapi's
 # success/failure classifier trained on each with scripts/train_pretrained.sh's settings into
 # softgrasp_gym/predictor/weights/<hand>-arapi16-$PHYSICS-classifier (other versions' weights are
 # left alone), evaluated on the test file of the same column (root seeds never used in
-# development or training: v1 21-24, v2 41-44). Writes docs/predictors/$PHYSICS/arapi_dataset_checks.txt,
+# development or training: v1 21-24, v2 41-44, v3 61-64). Writes docs/predictors/$PHYSICS/arapi_dataset_checks.txt,
 # <hand>-arapi16-$PHYSICS-classifier/ (evaluate's outputs) and appends to
 # docs/predictors/$PHYSICS/COMMAND (commit, commands, wall times).
 # Arapi's per-step predictor (the CNN + LSTM) is trained on these files by scripts/arapi_predictors.sh.
@@ -17,7 +17,8 @@ PHYSICS=${PHYSICS:-v2}
 case $PHYSICS in
   v1) SEED0=21 ;;
   v2) SEED0=41 ;;
-  *) echo "PHYSICS must be v1 or v2, got '$PHYSICS'" >&2; exit 2 ;;
+  v3) SEED0=61 ;;
+  *) echo "PHYSICS must be v1, v2 or v3, got '$PHYSICS'" >&2; exit 2 ;;
 esac
 DATA=${DATA:-data/$PHYSICS}
 WEIGHTS=softgrasp_gym/predictor/weights
