@@ -51,6 +51,10 @@ PRETRAINED: dict[str, str] = {
     "softhand-arapi16-v2-predictor": "SoftHand, arapi16 glove, physics v2: Arapi 2020 per-step failure predictor (CNN + LSTM)",
     "rbo-arapi16-v2-predictor": "RBO hand, arapi16 glove, physics v2: Arapi 2020 per-step failure predictor (CNN + LSTM)",
     "mixed-arapi16-v2-predictor": "SoftHand and RBO hand merged, arapi16 glove, physics v2: Arapi 2020 per-step failure predictor",
+    # physics v3: Arapi 2020's classifier for paper 1's three columns (200 training trials per hand)
+    "softhand-arapi16-v3-classifier": "SoftHand, arapi16 glove, physics v3: Arapi 2020 whole-trial success/failure classifier",
+    "rbo-arapi16-v3-classifier": "RBO hand, arapi16 glove, physics v3: Arapi 2020 whole-trial success/failure classifier",
+    "mixed-arapi16-v3-classifier": "SoftHand and RBO hand merged, arapi16 glove, physics v3: Arapi 2020 whole-trial classifier",
 }
 
 #: name -> sha256 of its shipped ``model.safetensors`` (update with the weights, never from the files).
@@ -81,6 +85,9 @@ PRETRAINED_SHA256: dict[str, str] = {
     "softhand-arapi16-v2-predictor": "ab6ba1bb7d8990ecce0bcec120e987360196112bf89cc366ea0920a8bb60598d",
     "rbo-arapi16-v2-predictor": "bb7afd922c87cee72626a430915656e8ffa3c5a54f3f28c86a488986a67794ad",
     "mixed-arapi16-v2-predictor": "704691ab3b3ee169b738e180a730243058a4464d71cafbecb0802149d1958972",
+    "softhand-arapi16-v3-classifier": "95fc4031f7902cfa0dc8faadbf61600c919718ccffdbe80b0814461d4cf1d365",
+    "rbo-arapi16-v3-classifier": "ef98470e56e361a4280df84c7fffbcb804a206dbeb83f0057db9c3e07f410fe6",
+    "mixed-arapi16-v3-classifier": "d3673807bb85dee2d0952c41de7cd5cc6b56c5ca49e47f331b5b862f0690c0f5",
 }
 
 
