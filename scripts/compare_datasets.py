@@ -3,7 +3,7 @@ on other physics versions: how often each trial gets the same class, and how far
 
     python scripts/compare_datasets.py --a data/dev/averta_v2.h5 --b data/dev/averta_v3.h5
 
-Prints each file's class mix and onset -> drop median, the per-trial class agreement (with its
+Prints each file's class mix and onset -> drop figures (the dataset checks'), the per-trial class agreement (with its
 95 % Wilson interval and the confusion of A's class against B's), and the drop-time difference
 B - A over the trials that drop in both.
 """
@@ -15,13 +15,8 @@ import collections
 
 import numpy as np
 
-from softgrasp_gym.datasets.checks import wilson
+from softgrasp_gym.datasets.checks import class_mix, onset_to_drop, wilson
 from softgrasp_gym.datasets.storage import load_dataset
-
-
-def _trials(path: str) -> tuple[dict, dict[int, dict]]:
-    data = load_dataset(path)
-    return data.attrs, {t.index: t.meta for t in data}
 
 
 def _dropped(meta: dict) -> bool:
@@ -34,17 +29,16 @@ def main() -> None:
     parser.add_argument("--a", required=True, help="the reference file")
     parser.add_argument("--b", required=True, help="the file compared with it")
     args = parser.parse_args()
-    (attrs_a, a), (attrs_b, b) = _trials(args.a), _trials(args.b)
+    data_a, data_b = load_dataset(args.a), load_dataset(args.b)
     for key in ("protocol", "root_seed", "hand"):
-        if attrs_a[key] != attrs_b[key]:
-            parser.error(f"the files differ in {key}: {attrs_a[key]!r} against {attrs_b[key]!r}; "
+        if data_a.attrs[key] != data_b.attrs[key]:
+            parser.error(f"the files differ in {key}: {data_a.attrs[key]!r} against {data_b.attrs[key]!r}; "
                          "only files of the same trial specs compare")  # fmt: skip
+    for name, data in (("A", data_a), ("B", data_b)):
+        print(f"{name}: physics {data.attrs['physics']}, {len(data)} trials; {class_mix(data).summary()}; "
+              f"{onset_to_drop(data).summary()}")  # fmt: skip
+    a, b = ({t.index: t.meta for t in data} for data in (data_a, data_b))
     common = sorted(set(a) & set(b))
-    for name, attrs, trials in (("A", attrs_a, a), ("B", attrs_b, b)):
-        mix = collections.Counter(trials[i]["class3"] for i in common)
-        leads = [trials[i]["drop_time"] - trials[i]["onset_time"] for i in common if _dropped(trials[i])]
-        print(f"{name}: physics {attrs['physics']}, {len(common)} common trials, classes {dict(sorted(mix.items()))}, "
-              f"onset -> drop median {np.median(leads):.2f} s over {len(leads)} drops")  # fmt: skip
     same = sum(a[i]["class3"] == b[i]["class3"] for i in common)
     lo, hi = wilson(same, len(common))
     print(f"same class in {same} of {len(common)} trials: {100 * same / len(common):.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]")
