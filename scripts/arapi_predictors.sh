@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One physics version (issue 11; PHYSICS=v1 or v2, default v2): Arapi's per-step failure predictor
+# One physics version (issue 11; PHYSICS=v1, v2 or v3, default v2): Arapi's per-step failure predictor
 # (the CNN + LSTM) for paper 1's three columns (SoftHand, RBO hand, both merged), trained on
 # the arapi2020 training file of each column with the v1 predictors' settings (12 epochs,
 # 32 convolution channels) into softgrasp_gym/predictor/weights/<hand>-arapi16-$PHYSICS-predictor
@@ -13,8 +13,8 @@
 set -euo pipefail
 PHYSICS=${PHYSICS:-v2}
 case $PHYSICS in
-  v1|v2) ;;
-  *) echo "PHYSICS must be v1 or v2, got '$PHYSICS'" >&2; exit 2 ;;
+  v1|v2|v3) ;;
+  *) echo "PHYSICS must be v1, v2 or v3, got '$PHYSICS'" >&2; exit 2 ;;
 esac
 DATA=${DATA:-data/$PHYSICS}
 WEIGHTS=softgrasp_gym/predictor/weights
