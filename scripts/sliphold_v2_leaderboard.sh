@@ -3,6 +3,9 @@
 #
 #   scripts/sliphold_v2_leaderboard.sh [baselines|winnable|trigger|lead|ppo|predictor|curves|tuned|sac|recurrent|...]...   (WORKERS=2 in the environment)
 #
+# The learners' training seeds are 0-4; SEEDS="5 6 7 8 9" in the environment trains and enters
+# further seeds of the same groups (and selects among them in the select stage).
+#
 # TASK=SlipHold-v3 runs the same stages on SlipHold-v3 (the same task on physics v2: spec
 # leaderboards/specs/SlipHold-v3.yml), with the v2 GRU (softhand-averta17-v2-gru1) wherever
 # SlipHold-v2's stages use the v1 one; its runs go to out/v3-runs/.
@@ -50,7 +53,10 @@ source scripts/provenance.sh
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=1
 WORKERS=${WORKERS:-2}
 RUNS=out/${TASK#SlipHold-}-runs
-SEEDS=(0 1 2 3 4)
+read -r -a SEEDS <<< "${SEEDS:-0 1 2 3 4}"
+for seed in "${SEEDS[@]}"; do
+  [[ $seed =~ ^[0-9]+$ ]] || { echo "SEEDS must be non-negative integers separated by spaces, got '$seed'" >&2; exit 2; }
+done
 EVAL_EPISODES=5
 DEV_SEED=31337  # the development episodes of scripts/sliphold_v2_sweep.sh
 DEV_EPISODES=60
