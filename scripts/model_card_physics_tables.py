@@ -1,9 +1,11 @@
 """Print the model card's GRU tables of one physics version, with 95 % Wilson intervals, from
 the committed evaluations (docs/predictors/VERSION/softhand-averta17-VERSION-gruD/, written by
 PHYSICS=VERSION scripts/averta_predictors.sh), beside the previous version's GRUs' and the
-paper's figures.
+paper's figures; with ``--arapi``, the table of Arapi's per-step predictor of paper 1's three
+columns instead (docs/predictors/VERSION/<hand>-arapi16-VERSION-predictor/, written by
+PHYSICS=VERSION scripts/arapi_predictors.sh), beside the previous version's.
 
-Run from the repository root: python scripts/model_card_physics_tables.py --physics v3
+Run from the repository root: python scripts/model_card_physics_tables.py --physics v3 [--arapi]
 """
 
 from __future__ import annotations
@@ -42,10 +44,68 @@ def _s(v: float | None) -> str:
     return "n/a" if v is None else f"{v:.2f} s"
 
 
+ARAPI_COLUMNS = ("softhand", "rbo", "mixed")
+#: paper 1's per-step accuracy per column, and its mixed column's detection and anticipation
+ARAPI_PAPER = {"softhand": "85.8 %", "rbo": "94.2 %", "mixed": "90.6 %"}
+
+
+def arapi_predictor_table(version: str) -> None:
+    """Arapi's per-step predictor on ``version`` beside the previous version's, per column."""
+    old = VERSIONS[version][1]
+    new = {h: _load(EVAL / version / f"{h}-arapi16-{version}-predictor") for h in ARAPI_COLUMNS}
+    before = {h: _load(EVAL / old / f"{h}-arapi16-{old}-predictor") for h in ARAPI_COLUMNS}
+
+    def row(label: str, fn, old_fn=None) -> None:
+        cells = [fn(new[h]) for h in ARAPI_COLUMNS]
+        if old_fn is not None:
+            cells.append(" / ".join(old_fn(before[h]) for h in ARAPI_COLUMNS))
+        print(f"| {label} | " + " | ".join(cells) + (" |" if old_fn is not None else " | |"))
+
+    pct = lambda v: f"{v:.1f} %"  # noqa: E731
+    print(f"| figure | SoftHand ({new['softhand']['n_items']} trials) | RBO hand ({new['rbo']['n_items']}) "
+          f"| mixed ({new['mixed']['n_items']}) | {old} SoftHand / RBO / mixed |")  # fmt: skip
+    print("|---|---|---|---|---|")
+    row("per-step accuracy (paper 85.8 / 94.2 / 90.6 %)", lambda r: pct(r["step"]["accuracy_pct"]),
+        lambda r: pct(r["step"]["accuracy_pct"]))  # fmt: skip
+    row("per-step majority rate (every step `success`)",
+        lambda r: pct(100.0 * sum(r["step"]["confusion"][0]) / sum(map(sum, r["step"]["confusion"]))))
+    f, ok = (lambda r: r["failures"]), (lambda r: r["successes"])  # noqa: E731
+    row("failures detected before the drop (paper 100 %, mixed)",
+        lambda r: _ci(f(r)["detected_before_drop_pct"], f(r)["n"]), lambda r: pct(f(r)["detected_before_drop_pct"]))
+    row("mean (median) anticipation (paper 1.96 s, mixed)",
+        lambda r: f"{_s(f(r)['mean_anticipation_s'])} ({_s(f(r)['median_anticipation_s'])})",
+        lambda r: f"{_s(f(r)['mean_anticipation_s'])}")  # fmt: skip
+    row("successes with a false alarm, offline (paper 16.7 %, mixed)",
+        lambda r: _ci(ok(r)["false_alarm_pct"], ok(r)["n"]), lambda r: pct(ok(r)["false_alarm_pct"]))
+    o = lambda r: r["online"]  # noqa: E731
+    row("online (paper's rule): failures triggered before the drop",
+        lambda r: _ci(o(r)["failures_triggered_before_drop_pct"], o(r)["n_failures"]),
+        lambda r: pct(o(r)["failures_triggered_before_drop_pct"]))  # fmt: skip
+    row("online: mean (median) trigger lead",
+        lambda r: f"{_s(o(r)['mean_trigger_lead_s'])} ({_s(o(r)['median_trigger_lead_s'])})",
+        lambda r: _s(o(r)["mean_trigger_lead_s"]))  # fmt: skip
+    row("online: false triggers on successes (target <= 10 %)",
+        lambda r: _ci(o(r)["successes_false_trigger_pct"], o(r)["n_successes"]),
+        lambda r: pct(o(r)["successes_false_trigger_pct"]))  # fmt: skip
+    row("online trial accuracy", lambda r: _ci(o(r)["online_trial_accuracy_pct"], o(r)["n_trials"]),
+        lambda r: pct(o(r)["online_trial_accuracy_pct"]))  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--physics", default="v3", choices=sorted(VERSIONS))
-    version = parser.parse_args().physics
+    parser.add_argument("--arapi", action="store_true", help="Arapi's per-step predictor's table instead of the GRUs'")
+    args = parser.parse_args()
+    if args.arapi:
+        if args.physics == "v1":
+            parser.error("--arapi compares with the previous version's predictors: v2 or v3")
+        arapi_predictor_table(args.physics)
+        return
+    gru_tables(args.physics)
+
+
+def gru_tables(version: str) -> None:
+    """The GRUs' tables of ``version`` beside the previous version's GRUs' and the paper's."""
     test, old, old_dir, old_segments = VERSIONS[version]
     new = {d: _load(EVAL / version / f"softhand-averta17-{version}-gru{d}") for d in (1, 2, 3)}
     before = {d: _load(EVAL / old_dir.format(d=d)) for d in (1, 2, 3)}
