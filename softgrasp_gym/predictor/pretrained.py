@@ -55,6 +55,10 @@ PRETRAINED: dict[str, str] = {
     "softhand-arapi16-v3-classifier": "SoftHand, arapi16 glove, physics v3: Arapi 2020 whole-trial success/failure classifier",
     "rbo-arapi16-v3-classifier": "RBO hand, arapi16 glove, physics v3: Arapi 2020 whole-trial success/failure classifier",
     "mixed-arapi16-v3-classifier": "SoftHand and RBO hand merged, arapi16 glove, physics v3: Arapi 2020 whole-trial classifier",
+    # physics v3: Arapi 2020's per-step predictor, the same columns and files
+    "softhand-arapi16-v3-predictor": "SoftHand, arapi16 glove, physics v3: Arapi 2020 per-step failure predictor (CNN + LSTM)",
+    "rbo-arapi16-v3-predictor": "RBO hand, arapi16 glove, physics v3: Arapi 2020 per-step failure predictor (CNN + LSTM)",
+    "mixed-arapi16-v3-predictor": "SoftHand and RBO hand merged, arapi16 glove, physics v3: Arapi 2020 per-step failure predictor",
 }
 
 #: name -> sha256 of its shipped ``model.safetensors`` (update with the weights, never from the files).
@@ -88,6 +92,9 @@ PRETRAINED_SHA256: dict[str, str] = {
     "softhand-arapi16-v3-classifier": "95fc4031f7902cfa0dc8faadbf61600c919718ccffdbe80b0814461d4cf1d365",
     "rbo-arapi16-v3-classifier": "ef98470e56e361a4280df84c7fffbcb804a206dbeb83f0057db9c3e07f410fe6",
     "mixed-arapi16-v3-classifier": "d3673807bb85dee2d0952c41de7cd5cc6b56c5ca49e47f331b5b862f0690c0f5",
+    "softhand-arapi16-v3-predictor": "7552c1a193763a89386dfbddc02ee07ef060a29f519f9a23f6098a173866df0d",
+    "rbo-arapi16-v3-predictor": "d66acdbcd217f371e9975cafbee873504f9fd5025920a3ac0758a4eae00f89b0",
+    "mixed-arapi16-v3-predictor": "e369bc7833d8a694bc11ec87fd7dbca7f1c90777937b8b5b512f2cdb08ffa0a4",
 }
 
 
