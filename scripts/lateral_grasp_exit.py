@@ -19,8 +19,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-import numpy as np
-
 from softgrasp_gym.datasets.protocols import AVERTA_GRASPS, trial_spec
 from softgrasp_gym.datasets.trial import make_trial_env, scripted_controller
 from softgrasp_gym.models.hands.softhand import SoftHandSpec

@@ -44,9 +44,7 @@ def _s(v: float | None) -> str:
     return "n/a" if v is None else f"{v:.2f} s"
 
 
-ARAPI_COLUMNS = ("softhand", "rbo", "mixed")
-#: paper 1's per-step accuracy per column, and its mixed column's detection and anticipation
-ARAPI_PAPER = {"softhand": "85.8 %", "rbo": "94.2 %", "mixed": "90.6 %"}
+ARAPI_COLUMNS = ("softhand", "rbo", "mixed")  # paper 1's three columns
 
 
 def arapi_predictor_table(version: str) -> None:
