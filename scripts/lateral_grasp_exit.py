@@ -11,7 +11,7 @@ the onset and the drop (s after the lift start), and the object's displacement i
 frame at the onset: along the palm normal (z, out of the palm), down (-y; in a lateral grasp
 palm y is the world's vertical, across the long fingers) and along x.
 
-    python scripts/lateral_grasp_exit.py --damping 0,250,1000 --seeds 1,2,3
+    python scripts/lateral_grasp_exit.py --damping 0 250 1000 --seeds 1 2 3
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+from softgrasp_gym import arguments
 from softgrasp_gym.datasets.protocols import AVERTA_GRASPS, trial_spec
 from softgrasp_gym.datasets.trial import make_trial_env, scripted_controller
 from softgrasp_gym.models.hands.softhand import SoftHandSpec
@@ -28,16 +29,6 @@ from softgrasp_gym.physics.versions import PHYSICS
 DEVELOPMENT_ROOT_SEED = 7777  # the spec's root seed; only its protocol fields are used
 ADDED_MASSES = (0.2, 0.7)  # kg, the ends of Averta's added-mass range
 DURATION = 11.0  # s, the averta2021 trial
-
-
-def _numbers(text: str, kind=float) -> list:
-    try:
-        values = [kind(x) for x in text.split(",") if x.strip()]
-    except ValueError as error:
-        raise argparse.ArgumentTypeError(f"expected comma-separated {kind.__name__}s, got {text!r}") from error
-    if not values or any(v < 0 for v in values):
-        raise argparse.ArgumentTypeError(f"expected one or more non-negative {kind.__name__}s, got {text!r}")
-    return values
 
 
 def run(obj: str, damping: float, added_mass: float, seed: int) -> dict:
@@ -73,9 +64,9 @@ def run(obj: str, damping: float, added_mass: float, seed: int) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--damping", type=_numbers, default=[0.0, 250.0, 1000.0],
-                        help="backdrive damping values, N s/m (comma-separated; v3: 1000)")
-    parser.add_argument("--seeds", type=lambda s: _numbers(s, int), default=[1, 2, 3], help="env seeds (comma-separated)")
+    parser.add_argument("--damping", type=arguments.non_negative_float, nargs="+", default=[0.0, 250.0, 1000.0],
+                        help="backdrive damping values, N s/m (v3: 1000)")
+    parser.add_argument("--seeds", type=arguments.seed, nargs="+", default=[1, 2, 3], help="env seeds")
     args = parser.parse_args()
     objects = [name for name, _ in AVERTA_GRASPS["lateral"]]
     fmt = lambda t: "-" if t is None else f"{t:.2f}"  # noqa: E731
