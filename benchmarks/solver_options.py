@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
+from softgrasp_gym.arguments import positive_int
 from softgrasp_gym.controllers import ScriptedGrasp
 
 #: name -> mjOption fields set on a copy of the model
@@ -70,12 +71,10 @@ def run(model, start, variant: dict, steps: int, in_palm) -> tuple[float, float,
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--physics", default="v2", choices=["v1", "v2", "v3"])
-    parser.add_argument("--settle", type=int, default=450, help="env steps of the scripted grasp before timing")
-    parser.add_argument("--steps", type=int, default=2800, help="bare mj_step calls per variant (2800: 10 s on v2)")
-    parser.add_argument("--repeats", type=int, default=3, help="interleaved rounds; the rate is their median")
+    parser.add_argument("--settle", type=positive_int, default=450, help="env steps of the scripted grasp before timing")
+    parser.add_argument("--steps", type=positive_int, default=2800, help="bare mj_step calls per variant (2800: 10 s on v2)")
+    parser.add_argument("--repeats", type=positive_int, default=3, help="interleaved rounds; the rate is their median")
     args = parser.parse_args()
-    if min(args.settle, args.steps, args.repeats) < 1:
-        parser.error("--settle, --steps and --repeats must be positive")
     model, start, sim = held_state(args.physics, args.settle)
     palm, obj = model.site(sim.blueprint.hand.palm_site).id, model.body(sim.blueprint.obj.body).id
 
