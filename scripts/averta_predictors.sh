@@ -17,6 +17,9 @@
 #   v3: training root seed 51, 1440 trials; test 52, 360 (as v2, on seeds never used before)
 # STAGES (default "data checks train evaluate") runs a subset; PARALLEL=1 trains and evaluates the
 # three GRUs one after the other instead of side by side (one torch thread each either way).
+# SEGMENT_MODE=stream trains on the lead segments plus windows from the successes' whole streams
+# (softgrasp_gym/datasets/segment.py), into softhand-averta17-$PHYSICS-stream-gruD (weights and
+# evaluations), tested like the others on the lead segments and online.
 set -euo pipefail
 PHYSICS=${PHYSICS:-v2}
 case $PHYSICS in
@@ -31,6 +34,12 @@ WEIGHTS=softgrasp_gym/predictor/weights
 EVAL=docs/predictors/$PHYSICS
 STAGES=${STAGES:-"data checks train evaluate"}
 PARALLEL=${PARALLEL:-3}
+SEGMENT_MODE=${SEGMENT_MODE:-lead}
+case $SEGMENT_MODE in
+  lead) NAME=softhand-averta17-$PHYSICS ;;
+  stream) NAME=softhand-averta17-$PHYSICS-stream ;;
+  *) echo "SEGMENT_MODE must be lead or stream, got '$SEGMENT_MODE'" >&2; exit 2 ;;
+esac
 export OMP_NUM_THREADS=1
 has() { [[ " $STAGES " == *" $1 "* ]]; }
 
@@ -75,13 +84,13 @@ run_deltas() {  # fn: each Delta, PARALLEL at a time
 }
 train_one() {
   timed softgrasp predictor train --arch gru --delta "$1" --data "$DATA/averta2021_train.h5" --seed 0 \
-    --out "$WEIGHTS/softhand-averta17-$PHYSICS-gru$1" --no-progress
+    --segment-mode "$SEGMENT_MODE" --out "$WEIGHTS/$NAME-gru$1" --no-progress
 }
 evaluate_one() {  # remakes the evaluation; the online figures add a trigger calibrated on the validation split
-  rm -rf "$EVAL/softhand-averta17-$PHYSICS-gru$1"
-  timed softgrasp predictor evaluate --model "$WEIGHTS/softhand-averta17-$PHYSICS-gru$1" --data "$DATA/averta2021_test.h5" \
-    --calibrate-on "$DATA/averta2021_train.h5" --out "$EVAL/softhand-averta17-$PHYSICS-gru$1"
+  rm -rf "$EVAL/$NAME-gru$1"
+  timed softgrasp predictor evaluate --model "$WEIGHTS/$NAME-gru$1" --data "$DATA/averta2021_test.h5" \
+    --calibrate-on "$DATA/averta2021_train.h5" --out "$EVAL/$NAME-gru$1"
 }
 if has train; then run_deltas train_one; fi
 if has evaluate; then run_deltas evaluate_one; fi
-sha256sum "$WEIGHTS"/softhand-averta17-"$PHYSICS"-gru*/model.safetensors >> "$LOG" 2>/dev/null || true
+sha256sum "$WEIGHTS/$NAME"-gru*/model.safetensors >> "$LOG" 2>/dev/null || true

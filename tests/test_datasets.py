@@ -31,7 +31,7 @@ from softgrasp_gym.datasets.generate import (
     parts_dir_for,
 )
 from softgrasp_gym.datasets.protocols import trial_spec
-from softgrasp_gym.datasets.segment import segment, sequences, stratified_split
+from softgrasp_gym.datasets.segment import STREAM_TICK, STREAM_WINDOWS, segment, sequences, stratified_split
 from softgrasp_gym.datasets.storage import (
     ARRAYS,
     CHANNELS,
@@ -527,6 +527,31 @@ def test_lead_segments_end_delta_before_the_drop_and_leak_nothing(samples, delta
     assert np.array_equal(segment(data, delta, mode="lead").x, segs.x)  # success ends are seeded
     with pytest.raises(ValueError, match="offset applies to mode='aligned' only"):
         segment(data, delta, mode="lead", offset=-1.0)
+
+
+def test_stream_segments_add_seeded_success_windows_over_the_whole_trial(samples):
+    data = samples["averta2021"]
+    lead, stream = segment(data, 1.0, mode="lead"), segment(data, 1.0, mode="stream")
+    first = ~stream.extra
+    assert np.array_equal(stream.x[first], lead.x) and np.array_equal(stream.label[first], lead.label)
+    assert not lead.extra.any() and (lead.weight == 1.0).all()
+    success = CLASSES_3.index("success")
+    n_success = int(np.sum(lead.label == success))
+    assert n_success and stream.extra.sum() == n_success * STREAM_WINDOWS
+    assert (stream.label[stream.extra] == success).all()
+    ends = stream.end[stream.extra]
+    assert (ends % STREAM_TICK == 0).all() and (stream.length[stream.extra] + stream.pad[stream.extra] == 140).all()
+    for i in np.unique(stream.trial_index):
+        rows = stream.trial_index == i
+        assert stream.weight[rows].sum() == pytest.approx(1.0)  # a trial weighs what it does in lead
+        ends_i = stream.end[rows & stream.extra]
+        assert len(set(ends_i.tolist())) == len(ends_i) and (ends_i <= len(data.trial(int(i)).time)).all()
+    assert (ends - stream.lift[stream.extra] < 0).any()  # some windows come before the lift (approach, closing)
+    assert np.array_equal(segment(data, 1.0, mode="stream").x, stream.x)  # the windows are seeded
+    parts, lead_parts = stream.split(), lead.split()
+    for name in parts:  # the trials split as lead's; every window follows its trial
+        assert set(stream.trial_index[parts[name]].tolist()) == set(lead.trial_index[lead_parts[name]].tolist())
+    assert sum(len(v) for v in parts.values()) == len(stream)
 
 
 def test_the_paper_rule_leaks_the_label_through_the_length(samples):

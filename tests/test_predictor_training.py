@@ -274,3 +274,16 @@ def test_a_calibrated_trigger_is_set_on_the_validation_split(tmp_path, capsys):
                   "--calibrate-on", str(AVERTA), "--max-false-triggers", "100"])  # fmt: skip
     assert exc.value.code == 2 and "max_false_triggers" in capsys.readouterr().err
     _nothing_written(tmp_path, tmp_path / "bad5")
+
+
+def test_stream_training_weighs_trials_as_lead_and_is_tested_on_lead_segments(tmp_path):
+    config = _train("gru", tmp_path / "ck", segment_mode="stream")
+    assert config["split"]["segment_mode"] == "stream"
+    stream = data_view(load_dataset(AVERTA), "gru", 1, 0, segment_mode="stream")
+    lead = data_view(load_dataset(AVERTA), "gru", 1, 0, segment_mode="lead")
+    assert lead.weight is None and len(stream.x) > len(lead.x)
+    for name in ("train", "val"):
+        assert config["split"]["sizes"][name] == len(stream.positions[name])
+        assert stream.weight[stream.positions[name]].sum() == pytest.approx(len(lead.positions[name]))
+    result = evaluate(tmp_path / "ck", AVERTA, tmp_path / "ev")
+    assert result["n_items"] == len(lead.positions["test"])  # lead's test segments, not the extra windows

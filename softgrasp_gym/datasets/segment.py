@@ -34,6 +34,16 @@ failures. Central and lateral failures keep their own end times: where their dro
 different times, the end time tells them apart (use ``aligned`` to rule that out).
 A segment may begin before the lift start (the closing phase).
 
+``mode="stream"``, ``lead``'s segments plus windows from the whole streams of the successes:
+each success trial adds :data:`STREAM_WINDOWS` more success segments of the same length,
+ending at 5 Hz decision ticks (every :data:`STREAM_TICK` samples) drawn uniformly over the
+whole trial (seeded by the trial index), zero-padded at the start when they end within the
+first ``length`` seconds, as the online loop's zero-initialised window is. The online loop
+decides on every tick of a trial, from the approach to the end, while ``lead`` shows the
+network a success only at the failures' end times; these windows show it the rest of the
+stream. What they add is a training set: evaluate on ``lead`` segments
+(:func:`evaluation_mode`). The extra windows are the rows with ``extra`` set.
+
 All rules exclude, and count, trials whose 3-class label is ``None`` (a failure of unknown
 direction) and trials without a lift start. Splits: :func:`stratified_split` (56/24/20,
 stratified by class, seeded).
@@ -48,8 +58,10 @@ import numpy as np
 from softgrasp_gym.datasets.storage import SAMPLE_RATE, Dataset
 from softgrasp_gym.physics.labels import CLASSES_2, CLASSES_3
 
-MODES = ("aligned", "lead", "paper")
-LEAD_LENGTH = 2.0  # s, default segment length of mode "lead"
+MODES = ("aligned", "lead", "paper", "stream")
+LEAD_LENGTH = 2.0  # s, default segment length of modes "lead" and "stream"
+STREAM_WINDOWS = 6  # mode "stream": extra success windows per success trial
+STREAM_TICK = 14  # samples between online decisions (70 Hz / 5 Hz)
 LEAK_FEATURES = ("length", "pad", "start_rel", "end_rel")
 
 
@@ -91,6 +103,10 @@ class Segments:
         lift: ``(n,)`` trial sample of the lift start.
         trial_index: ``(n,)`` protocol index of each segment's trial.
         excluded: reason -> number of trials left out.
+        extra: ``(n,)`` bool, the whole-stream success windows of mode ``stream``.
+        weight: ``(n,)`` the loss weight of each segment: 1, except in mode ``stream``, where a
+            success trial's segments share its weight of 1 (so that the class mix of the
+            loss stays ``lead``'s and only what a success looks like is added).
     """
 
     x: np.ndarray
@@ -104,7 +120,15 @@ class Segments:
     delta: float
     mode: str
     excluded: dict[str, int]
+    extra: np.ndarray | None = None
+    weight: np.ndarray | None = None
     classes: tuple[str, ...] = CLASSES_3
+
+    def __post_init__(self) -> None:
+        if self.extra is None:
+            self.extra = np.zeros(len(self.label), dtype=bool)
+        if self.weight is None:
+            self.weight = np.ones(len(self.label))
 
     def __len__(self) -> int:
         return len(self.label)
@@ -113,8 +137,11 @@ class Segments:
         return {c: int(np.sum(self.label == i)) for i, c in enumerate(self.classes)}
 
     def split(self, fractions=(0.56, 0.24, 0.20), seed: int = 0) -> dict[str, np.ndarray]:
-        """Stratified ``train``/``val``/``test`` positions (Averta's 56/24/20, seeded)."""
-        return stratified_split(self.label, fractions, seed)
+        """Stratified ``train``/``val``/``test`` positions (Averta's 56/24/20, seeded), by trial:
+        the trials are split as their first segments are, and every segment follows its trial."""
+        first = ~self.extra
+        parts = stratified_split(self.label[first], fractions, seed)
+        return {k: np.flatnonzero(np.isin(self.trial_index, self.trial_index[first][v])) for k, v in parts.items()}
 
     def leak_features(self, names=None) -> tuple[tuple[str, ...], np.ndarray]:
         """Non-signal properties of each segment: ``length``, ``pad``, ``start_rel`` /
@@ -203,6 +230,21 @@ def _lead_rows(candidates, cut: int, length: float, rate: float, excluded: dict,
     return n_samples, rows
 
 
+def _stream_rows(rows, n_samples: int) -> list:
+    """Mode ``stream``'s extra rows: :data:`STREAM_WINDOWS` windows of each success of ``rows``
+    ending at distinct decision ticks drawn over its whole trial (seeded by the trial index;
+    a trial with fewer ticks gives them all)."""
+    extra = []
+    for trial, lift, _, _ in rows:
+        if trial.class2 != "success":
+            continue
+        ticks = np.arange(STREAM_TICK, len(trial.time) + 1, STREAM_TICK)
+        rng = np.random.default_rng(np.random.SeedSequence(trial.index, spawn_key=(0x57,)))
+        for end in np.sort(rng.choice(ticks, size=min(STREAM_WINDOWS, len(ticks)), replace=False)).tolist():
+            extra.append((trial, lift, max(0, end - n_samples), end))
+    return extra
+
+
 def segment(
     dataset: Dataset,
     delta: float,
@@ -215,9 +257,10 @@ def segment(
     Args:
         delta: seconds cut before the drop (the paper uses 1, 2 and 3); >= 0.
         mode: ``"aligned"`` (equal lengths and times by construction, leak-free),
-            ``"lead"`` (equal lengths, failures end ``delta`` before the drop) or
+            ``"lead"`` (equal lengths, failures end ``delta`` before the drop),
+            ``"stream"`` (``lead`` plus windows from the successes' whole streams) or
             ``"paper"`` (the paper's rule; leaks the label through the length).
-        length: seconds per segment (``aligned`` and ``lead``). ``aligned``: ``None`` picks
+        length: seconds per segment (``aligned``, ``lead`` and ``stream``). ``aligned``: ``None`` picks
             the median, over the failures that can hold at least one sample, of the time
             from the segment start to ``delta`` before their drop (capped so that success
             segments end ``delta`` before the trial end); ``lead``: ``None`` is
@@ -237,7 +280,7 @@ def segment(
         raise ValueError(f"length must be a positive number of seconds, got {length}")
     if mode == "paper" and (length is not None or offset != 0.0):
         raise ValueError("length and offset apply to modes 'aligned' and 'lead' only")
-    if mode == "lead" and offset != 0.0:
+    if mode in ("lead", "stream") and offset != 0.0:
         raise ValueError("offset applies to mode='aligned' only")
     rate = float(dataset.attrs.get("sample_rate", SAMPLE_RATE))
     cut = int(round(delta * rate))
@@ -264,7 +307,7 @@ def segment(
         if not rows:
             raise ValueError(f"no segment is at least one sample long with delta={delta} s (excluded: {excluded})")
         n_samples = max(end - start for _, _, start, end in rows)
-    elif mode == "lead":
+    elif mode in ("lead", "stream"):
         n_samples, rows = _lead_rows(candidates, cut, length or LEAD_LENGTH, rate, excluded, delta)
     else:
         shift = int(round(offset * rate))
@@ -297,6 +340,9 @@ def segment(
             rows.append((trial, lift, start, end))
         if not rows:
             raise ValueError(f"no segment fits length {n_samples} samples with delta={delta} s (excluded: {excluded})")
+    n_first = len(rows)
+    if mode == "stream":
+        rows = rows + _stream_rows(rows, n_samples)
 
     first = rows[0][0].imu
     x = np.zeros((len(rows), n_samples, first.shape[1], first.shape[2]), dtype=np.float32)
@@ -312,6 +358,7 @@ def segment(
         labels.append(CLASSES_3.index(trial.class3))
         indices.append(trial.index)
     as_int = lambda v: np.asarray(v, dtype=np.int64)  # noqa: E731
+    _, inverse, per_trial = np.unique(as_int(indices), return_inverse=True, return_counts=True)
     return Segments(
         x=x,
         label=as_int(labels),
@@ -324,7 +371,16 @@ def segment(
         delta=float(delta),
         mode=mode,
         excluded=excluded,
+        extra=np.arange(len(rows)) >= n_first,
+        weight=1.0 / per_trial[inverse],
     )
 
 
-__all__ = ["LEAD_LENGTH", "MODES", "Segments", "Sequences", "segment", "sequences", "stratified_split"]
+def evaluation_mode(mode: str) -> str:
+    """The segments a network trained on ``mode``'s is tested on: ``stream``'s extra windows
+    are training data, so it is tested on ``lead``'s; every other mode on its own."""
+    return "lead" if mode == "stream" else mode
+
+
+__all__ = ["LEAD_LENGTH", "MODES", "STREAM_TICK", "STREAM_WINDOWS", "Segments", "Sequences", "evaluation_mode",
+           "segment", "sequences", "stratified_split"]

@@ -130,6 +130,7 @@ def evaluate(
             ``max_false_triggers`` outside [0, 100), or an ``out`` that exists and is not an
             empty folder or cannot be written (all checked before the work).
     """
+    from softgrasp_gym.datasets.segment import evaluation_mode
     from softgrasp_gym.datasets.storage import load_dataset
 
     out = check_writable(out, directory=True)
@@ -152,7 +153,7 @@ def evaluate(
         same = False  # every item of the restricted file
     seed = int(config.get("seed", 0))
     val_fraction = (config.get("split") or {}).get("val_fraction") or 0.2
-    mode = (config.get("split") or {}).get("segment_mode") or DEFAULT_SEGMENT_MODE
+    mode = evaluation_mode((config.get("split") or {}).get("segment_mode") or DEFAULT_SEGMENT_MODE)
     view = data_view(dataset, arch, config.get("delta"), seed, val_fraction, need_split=same, segment_mode=mode)
     pos = view.positions["test"] if same else np.arange(len(view.x))
     if len(pos) == 0:

@@ -13,9 +13,10 @@ Data views and splits:
   the trial label; the predictor the per-sample label ``Y`` (cross-entropy over all steps).
 - ``gru``: 3-class segments (:func:`~softgrasp_gym.datasets.segment.segment`, ``lead`` mode
   by default: 2 s segments, each failure's ending exactly ``delta`` before its drop, the
-  paper's cut; ``segment_mode="aligned"`` for the start-aligned rule) and Averta's
-  stratified 56/24/20 split; the loss is the cross-entropy of the last step's logits (the
-  sequence decision).
+  paper's cut; ``segment_mode="aligned"`` for the start-aligned rule, ``"stream"`` to add
+  success windows from the whole streams, as the online loop sees them) and Averta's
+  stratified 56/24/20 split of the trials (a trial's segments stay in one part); the loss is
+  the cross-entropy of the last step's logits (the sequence decision).
 
 Early stopping: after each epoch the validation loss is computed; the weights of the best
 epoch are kept and training stops after ``patience`` epochs without an improvement of more
@@ -85,6 +86,7 @@ class Split:
     positions: dict[str, np.ndarray]
     classes: tuple[str, ...]
     trial_index: np.ndarray
+    weight: np.ndarray | None = None  # (n,) loss weights (GRU segments); None: all 1
 
 
 def select_objects(dataset, objects=None, exclude=None):
@@ -149,8 +151,10 @@ def data_view(
                 "the GRU needs at least two"
             )
         x, target, classes, trial_index = segs.x, segs.label, segs.classes, segs.trial_index
-        labels = segs.label
+        weight = segs.weight if segs.extra.any() else None  # all 1 without mode stream's extra windows
+        positions = segs.split(split_fractions(arch, val_fraction), seed)
     else:
+        weight = None
         if delta is not None:
             raise ValueError(f"--delta applies to the GRU only, not to {arch!r}")
         seqs = sequences(dataset)
@@ -158,24 +162,27 @@ def data_view(
             raise ValueError(f"the {arch} needs both success and failure trials; the dataset has one class only")
         x, classes, trial_index = seqs.x, seqs.classes, seqs.trial_index
         target = seqs.class2 if arch == "classifier" else seqs.y.astype(np.int64)
-        labels = seqs.class2
-    positions = stratified_split(labels, split_fractions(arch, val_fraction), seed)
+        positions = stratified_split(seqs.class2, split_fractions(arch, val_fraction), seed)
     for name in ("train", "val") if need_split else ():
         if len(positions[name]) == 0:
-            raise ValueError(f"too few trials ({len(labels)}) for a non-empty {name} split")
-    return Split(np.asarray(x, np.float32), np.asarray(target, np.int64), positions, tuple(classes), trial_index)
+            raise ValueError(f"too few trials ({len(np.unique(trial_index))}) for a non-empty {name} split")
+    return Split(np.asarray(x, np.float32), np.asarray(target, np.int64), positions, tuple(classes), trial_index,
+                 weight)  # fmt: skip
 
 
 def _weights_sha(directory: str | os.PathLike) -> str:
     return file_sha256(pathlib.Path(directory) / checkpoint.WEIGHTS)
 
 
-def _loss(model, arch: str, xb: torch.Tensor, yb: torch.Tensor) -> torch.Tensor:
+def _loss(model, arch: str, xb: torch.Tensor, yb: torch.Tensor, wb: torch.Tensor | None = None) -> torch.Tensor:
+    """Mean cross-entropy of a batch (weighted by ``wb``, the items' loss weights, if given)."""
     if arch == "classifier":
         logits = model(xb)
         return nn.functional.cross_entropy(logits, yb)
     if arch == "gru":
-        return nn.functional.cross_entropy(model.sequence_logits(xb), yb)
+        if wb is None:
+            return nn.functional.cross_entropy(model.sequence_logits(xb), yb)
+        return (nn.functional.cross_entropy(model.sequence_logits(xb), yb, reduction="none") * wb).sum() / wb.sum()
     logits = model(xb)  # (B, T, 2)
     return nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]), yb.reshape(-1))
 
@@ -186,19 +193,22 @@ def _predict(model, arch: str, xb: torch.Tensor) -> torch.Tensor:
     return model(xb).argmax(-1)
 
 
-def _evaluate(model, arch, x, y, batch_size) -> tuple[float, float]:
-    """Mean loss (weighted by items) and accuracy (per step for the predictor)."""
+def _evaluate(model, arch, x, y, batch_size, w=None) -> tuple[float, float]:
+    """Mean loss (weighted by ``w``, the items' loss weights, else by items) and accuracy (per
+    item; per step for the predictor)."""
     model.eval()
-    total, correct, count, n_items = 0.0, 0, 0, 0
+    total, weight, correct, count = 0.0, 0.0, 0, 0
     with torch.no_grad():
         for i in range(0, len(x), batch_size):
             xb, yb = torch.from_numpy(x[i : i + batch_size]), torch.from_numpy(y[i : i + batch_size])
-            total += float(_loss(model, arch, xb, yb)) * len(xb)
-            n_items += len(xb)
+            wb = None if w is None else torch.from_numpy(w[i : i + batch_size])
+            batch_weight = len(xb) if wb is None else float(wb.sum())
+            total += float(_loss(model, arch, xb, yb, wb)) * batch_weight
+            weight += batch_weight
             pred = _predict(model, arch, xb)
             correct += int((pred == yb).sum())
             count += yb.numel()
-    return total / n_items, correct / count
+    return total / weight, correct / count
 
 
 def train(
@@ -232,7 +242,8 @@ def train(
             and delta); its normalisation is kept.
         objects: train on the trials of these objects only.
         weights_dtype: storage dtype of the saved weights (``float16`` halves the file).
-        segment_mode: GRU segmentation rule (``lead`` or ``aligned``; ``paper`` leaks).
+        segment_mode: GRU segmentation rule (``lead``, ``stream``: ``lead`` plus windows from the
+            successes' whole streams, or ``aligned``; ``paper`` leaks).
 
     Returns:
         The checkpoint config as written.
@@ -304,6 +315,7 @@ def train(
                 raise ValueError(f"init checkpoint {init} has {key}={start.get(key)!r}; this training needs {want!r}")
     x_tr, y_tr = view.x[tr], view.target[tr]
     x_va, y_va = view.x[va], view.target[va]
+    w_tr, w_va = (None, None) if view.weight is None else (view.weight[tr], view.weight[va])
 
     params = model.parameters()
     if settings["optimizer"] == "adam":
@@ -326,15 +338,17 @@ def train(
                 for i in range(0, len(order), settings["batch_size"]):
                     idx = order[i : i + settings["batch_size"]]
                     xb, yb = torch.from_numpy(x_tr[idx]), torch.from_numpy(y_tr[idx])
+                    wb = None if w_tr is None else torch.from_numpy(w_tr[idx])
                     opt.zero_grad()
-                    loss = _loss(model, arch, xb, yb)
+                    loss = _loss(model, arch, xb, yb, wb)
                     loss.backward()
                     opt.step()
-                    total += loss.item() * len(idx)
-                    n_seen += len(idx)
+                    batch_weight = len(idx) if wb is None else float(wb.sum())
+                    total += loss.item() * batch_weight
+                    n_seen += batch_weight
                 train_loss = total / n_seen
-                _, train_acc = _evaluate(model, arch, x_tr, y_tr, settings["batch_size"])
-                val_loss, val_acc = _evaluate(model, arch, x_va, y_va, settings["batch_size"])
+                _, train_acc = _evaluate(model, arch, x_tr, y_tr, settings["batch_size"], w_tr)
+                val_loss, val_acc = _evaluate(model, arch, x_va, y_va, settings["batch_size"], w_va)
                 epochs_run = epoch
                 improved = val_loss < best_loss
                 stale = 0 if val_loss < best_loss - MIN_DELTA else stale + 1
@@ -349,8 +363,8 @@ def train(
                 if patience is not None and stale >= patience:
                     break
         model.load_state_dict(best_state)
-        val_loss, val_acc = _evaluate(model, arch, x_va, y_va, settings["batch_size"])
-        train_loss, train_acc = _evaluate(model, arch, x_tr, y_tr, settings["batch_size"])
+        val_loss, val_acc = _evaluate(model, arch, x_va, y_va, settings["batch_size"], w_va)
+        train_loss, train_acc = _evaluate(model, arch, x_tr, y_tr, settings["batch_size"], w_tr)
         config = {
             "layout": layout,
             "sample_rate": rate,
