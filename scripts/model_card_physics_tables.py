@@ -1,11 +1,14 @@
 """Print the model card's GRU tables of one physics version, with 95 % Wilson intervals, from
 the committed evaluations (docs/predictors/VERSION/softhand-averta17-VERSION-gruD/, written by
 PHYSICS=VERSION scripts/averta_predictors.sh), beside the previous version's GRUs' and the
-paper's figures; with ``--arapi``, the table of Arapi's per-step predictor of paper 1's three
-columns instead (docs/predictors/VERSION/<hand>-arapi16-VERSION-predictor/, written by
-PHYSICS=VERSION scripts/arapi_predictors.sh), beside the previous version's.
+paper's figures; with ``--stream``, the tables of the GRUs trained on whole streams
+(softhand-averta17-VERSION-stream-gruD/, written by PHYSICS=VERSION SEGMENT_MODE=stream
+scripts/averta_predictors.sh) beside the same version's GRUs; with ``--arapi``, the table of
+Arapi's per-step predictor of paper 1's three columns instead
+(docs/predictors/VERSION/<hand>-arapi16-VERSION-predictor/, written by PHYSICS=VERSION
+scripts/arapi_predictors.sh), beside the previous version's.
 
-Run from the repository root: python scripts/model_card_physics_tables.py --physics v3 [--arapi]
+Run from the repository root: python scripts/model_card_physics_tables.py --physics v3 [--stream | --arapi]
 """
 
 from __future__ import annotations
@@ -92,29 +95,38 @@ def arapi_predictor_table(version: str) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--physics", default="v3", choices=sorted(VERSIONS))
-    parser.add_argument("--arapi", action="store_true", help="Arapi's per-step predictor's table instead of the GRUs'")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--arapi", action="store_true", help="Arapi's per-step predictor's table instead of the GRUs'")
+    which.add_argument("--stream", action="store_true",
+                       help="the GRUs trained on whole streams, beside the same version's GRUs")
     args = parser.parse_args()
     if args.arapi:
         if args.physics == "v1":
             parser.error("--arapi compares with the previous version's predictors: v2 or v3")
         arapi_predictor_table(args.physics)
         return
-    gru_tables(args.physics)
+    gru_tables(args.physics, args.stream)
 
 
-def gru_tables(version: str) -> None:
-    """The GRUs' tables of ``version`` beside the previous version's GRUs' and the paper's."""
+def gru_tables(version: str, stream: bool = False) -> None:
+    """The GRUs' tables of ``version`` beside the previous version's GRUs' and the paper's (with
+    ``stream``: the whole-stream GRUs' beside the same version's GRUs')."""
     test, old, old_dir, old_segments = VERSIONS[version]
-    new = {d: _load(EVAL / version / f"softhand-averta17-{version}-gru{d}") for d in (1, 2, 3)}
+    accuracy_label, false_trigger_label = f"... {old} GRU on its {old} test file ({old_segments})", f"... {old} GRU ({old} test file)"
+    if stream:
+        old_dir = f"{version}/softhand-averta17-{version}-gru{{d}}"
+        accuracy_label = false_trigger_label = f"... {version} GRU trained on lead segments (same test file)"
+    name = f"softhand-averta17-{version}{'-stream' if stream else ''}"
+    new = {d: _load(EVAL / version / f"{name}-gru{d}") for d in (1, 2, 3)}
     before = {d: _load(EVAL / old_dir.format(d=d)) for d in (1, 2, 3)}
     row = lambda label, fn: print(f"| {label} | " + " | ".join(fn(new[d], d) for d in (1, 2, 3)) + " |")  # noqa: E731
 
-    print(f"| averta17 GRU, physics {version} (test: {test}) | Delta 1 s | Delta 2 s | Delta 3 s |")
+    title = "averta17 GRU trained on whole streams" if stream else "averta17 GRU"
+    print(f"| {title}, physics {version} (test: {test}) | Delta 1 s | Delta 2 s | Delta 3 s |")
     print("|---|---|---|---|")
     row("test segments (lead)", lambda r, d: str(r["n_items"]))
     row("3-class test accuracy, 95 % interval", lambda r, d: _ci(r["sequence"]["accuracy_pct"], r["n_items"]))
-    row(f"... {old} GRU on its {old} test file ({old_segments})",
-        lambda r, d: f"{before[d]['sequence']['accuracy_pct']:.1f}%")  # fmt: skip
+    row(accuracy_label, lambda r, d: f"{before[d]['sequence']['accuracy_pct']:.1f}%")
     row("... paper (Averta 2021)", lambda r, d: f"{PAPER[d]:.0f}%")
     row("majority-class rate", lambda r, d: _ci(100.0 * max(map(sum, r["sequence"]["confusion"])) / r["n_items"], r["n_items"]))
     for i, name in enumerate(new[1]["classes"]):
@@ -127,7 +139,7 @@ def gru_tables(version: str) -> None:
     row("online: ... with the right class", lambda r, d: _ci(o(r)["failures_triggered_right_class_pct"], o(r)["n_failures"]))
     row("online: mean (median) trigger lead", lambda r, d: f"{_s(o(r)['mean_trigger_lead_s'])} ({_s(o(r)['median_trigger_lead_s'])})")
     row("online: false triggers on successes (target <= 10 %)", lambda r, d: _ci(o(r)["successes_false_trigger_pct"], o(r)["n_successes"]))
-    row(f"... {old} GRU ({old} test file)", lambda r, d: f"{before[d]['online']['successes_false_trigger_pct']:.1f}%")
+    row(false_trigger_label, lambda r, d: f"{before[d]['online']['successes_false_trigger_pct']:.1f}%")
     row("online: phase of the successes' false triggers", lambda r, d: ", ".join(
         f"{k} {v}" for k, v in sorted(o(r)["successes_false_trigger_phase"].items())) or "none")
     row("online trial accuracy (paper about 78 %)", lambda r, d: _ci(o(r)["online_trial_accuracy_pct"], o(r)["n_trials"]))
