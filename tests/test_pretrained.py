@@ -26,8 +26,11 @@ CARD = pathlib.Path(__file__).parents[1] / "softgrasp_gym" / "predictor" / "weig
 @pytest.mark.parametrize("name", sorted(PRETRAINED))
 def test_every_pretrained_model_loads_and_matches_its_name(name):
     model, config = load_pretrained(name)
-    hand, layout, *physics, net = name.split("-")  # softhand-averta17-gru1; softhand-averta17-v1-gru1 (physics v1)
-    assert physics in ([], ["v1"], ["v2"], ["v3"]), name
+    # softhand-averta17-gru1; softhand-averta17-v1-gru1 (physics v1); softhand-averta17-v3-stream-gru1 (whole streams)
+    hand, layout, *physics, net = name.split("-")
+    assert physics in ([], ["v1"], ["v2"], ["v3"], ["v3", "stream"]), name
+    if net.startswith("gru"):
+        assert config["split"]["segment_mode"] == ("stream" if "stream" in physics else "lead"), name
     assert config["layout"] == layout and config["sample_rate"] == 70.0 and not model.training
     assert config["arch"] == ("gru" if net.startswith("gru") else net)
     if net.startswith("gru"):

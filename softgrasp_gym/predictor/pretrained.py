@@ -37,6 +37,10 @@ PRETRAINED: dict[str, str] = {
     "softhand-averta17-v3-gru1": "SoftHand, averta17 glove, physics v3: Averta 2021 GRU, delta 1 s, success/central/lateral",
     "softhand-averta17-v3-gru2": "SoftHand, averta17 glove, physics v3: Averta 2021 GRU, delta 2 s, success/central/lateral",
     "softhand-averta17-v3-gru3": "SoftHand, averta17 glove, physics v3: Averta 2021 GRU, delta 3 s, success/central/lateral",
+    # physics v3, trained on the lead segments plus success windows from the whole streams (segment mode "stream")
+    "softhand-averta17-v3-stream-gru1": "SoftHand, averta17 glove, physics v3, trained on whole streams: Averta 2021 GRU, delta 1 s",
+    "softhand-averta17-v3-stream-gru2": "SoftHand, averta17 glove, physics v3, trained on whole streams: Averta 2021 GRU, delta 2 s",
+    "softhand-averta17-v3-stream-gru3": "SoftHand, averta17 glove, physics v3, trained on whole streams: Averta 2021 GRU, delta 3 s",
     # physics v1: Arapi 2020's classifier for paper 1's three columns (200 training trials per hand)
     "softhand-arapi16-v1-classifier": "SoftHand, arapi16 glove, physics v1: Arapi 2020 whole-trial success/failure classifier",
     "rbo-arapi16-v1-classifier": "RBO hand, arapi16 glove, physics v1: Arapi 2020 whole-trial success/failure classifier",
@@ -77,6 +81,9 @@ PRETRAINED_SHA256: dict[str, str] = {
     "softhand-averta17-v3-gru1": "09e091b907ab168cf7e3af773d04924c907c108f39aa02c04a07db7001808da0",
     "softhand-averta17-v3-gru2": "f56f36677600122fc217077b43ada90e784c109e26752f3a660dc67f4e9ca213",
     "softhand-averta17-v3-gru3": "e916948da5d2280b7cefb87f5124f128eb6e647ffd2ca73400b21ea0156ab29a",
+    "softhand-averta17-v3-stream-gru1": "ed007eca9bde8c9560cea0f013350256f38593ad0762ffdb04867ffa12c837cf",
+    "softhand-averta17-v3-stream-gru2": "038240978567de68cea579bf8509a60ed103ace5bb3f0ef0d6678b17313a51ef",
+    "softhand-averta17-v3-stream-gru3": "8c8f35dcb0dfd7c87f0b1c7ff02939a356ff197c7dd8bfc022da02c185c50196",
     "softhand-arapi16-v1-classifier": "89656da723a775f463591ec23a91ae6592a62a2ef7daf66fb30e9f79b54ea654",
     "rbo-arapi16-v1-classifier": "968f881d12f8acea767a750aea6695fdb77cd485aa8bbe29f81c2957738d2ac9",
     "mixed-arapi16-v1-classifier": "0c1d9b87cc8837ce94c9189c1ce61cf4e89b82cf631e3c0db7799a3222be1771",
