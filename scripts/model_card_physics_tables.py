@@ -112,7 +112,8 @@ def gru_tables(version: str, stream: bool = False) -> None:
     """The GRUs' tables of ``version`` beside the previous version's GRUs' and the paper's (with
     ``stream``: the whole-stream GRUs' beside the same version's GRUs')."""
     test, old, old_dir, old_segments = VERSIONS[version]
-    accuracy_label, false_trigger_label = f"... {old} GRU on its {old} test file ({old_segments})", f"... {old} GRU ({old} test file)"
+    accuracy_label = f"... {old} GRU on its {old} test file ({old_segments})"
+    false_trigger_label = f"... {old} GRU ({old} test file)"
     if stream:
         old_dir = f"{version}/softhand-averta17-{version}-gru{{d}}"
         accuracy_label = false_trigger_label = f"... {version} GRU trained on lead segments (same test file)"

@@ -104,9 +104,6 @@ class Segments:
         trial_index: ``(n,)`` protocol index of each segment's trial.
         excluded: reason -> number of trials left out.
         extra: ``(n,)`` bool, the whole-stream success windows of mode ``stream``.
-        weight: ``(n,)`` the loss weight of each segment: 1, except in mode ``stream``, where a
-            success trial's segments share its weight of 1 (so that the class mix of the
-            loss stays ``lead``'s and only what a success looks like is added).
     """
 
     x: np.ndarray
@@ -121,14 +118,19 @@ class Segments:
     mode: str
     excluded: dict[str, int]
     extra: np.ndarray | None = None
-    weight: np.ndarray | None = None
     classes: tuple[str, ...] = CLASSES_3
 
     def __post_init__(self) -> None:
         if self.extra is None:
             self.extra = np.zeros(len(self.label), dtype=bool)
-        if self.weight is None:
-            self.weight = np.ones(len(self.label))
+
+    @property
+    def weight(self) -> np.ndarray:
+        """``(n,)`` the loss weight of each segment: a trial's segments share its weight of 1
+        (1 each but in mode ``stream``, so that its loss keeps ``lead``'s class mix and only
+        adds what a success looks like)."""
+        _, inverse, per_trial = np.unique(self.trial_index, return_inverse=True, return_counts=True)
+        return 1.0 / per_trial[inverse]
 
     def __len__(self) -> int:
         return len(self.label)
@@ -358,7 +360,6 @@ def segment(
         labels.append(CLASSES_3.index(trial.class3))
         indices.append(trial.index)
     as_int = lambda v: np.asarray(v, dtype=np.int64)  # noqa: E731
-    _, inverse, per_trial = np.unique(as_int(indices), return_inverse=True, return_counts=True)
     return Segments(
         x=x,
         label=as_int(labels),
@@ -372,7 +373,6 @@ def segment(
         mode=mode,
         excluded=excluded,
         extra=np.arange(len(rows)) >= n_first,
-        weight=1.0 / per_trial[inverse],
     )
 
 
