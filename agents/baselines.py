@@ -174,13 +174,14 @@ class PredictorTrigger:
         n_envs: observations per call.
         predictor: pretrained name, checkpoint directory or ``(model, config)``.
         squeeze: grip action after the trigger, in [-1, 1].
-        mode, k, inference_rate: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
+        mode, k, inference_rate, confidence: as :class:`~softgrasp_gym.predictor.OnlinePredictor`
+            (``confidence``: a slip decision counts towards the ``k`` only at this probability).
         prime: prime the predictor at ``episode_start`` with ``obs["imu"]``.
     """
 
-
     def __init__(self, action_space: spaces.Space, n_envs: int = 1, predictor: Any = None, *, squeeze: float = 1.0,
-                 mode: str = "windowed", k: int = 5, inference_rate: float = 5.0, prime: bool = False) -> None:
+                 mode: str = "windowed", k: int = 5, inference_rate: float = 5.0, confidence: float = 0.0,
+                 prime: bool = False) -> None:
         from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR, PredictorFeatures
 
         check_action_space(action_space, "PredictorTrigger")
@@ -190,7 +191,8 @@ class PredictorTrigger:
         self.squeeze = float(squeeze)
         self.prime = bool(prime)
         self.features = PredictorFeatures(
-            DEFAULT_PREDICTOR if predictor is None else predictor, n_envs, mode=mode, k=k, inference_rate=inference_rate
+            DEFAULT_PREDICTOR if predictor is None else predictor, n_envs, mode=mode, k=k, inference_rate=inference_rate,
+            confidence=confidence,
         )
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):

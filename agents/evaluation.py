@@ -3,9 +3,9 @@
 Episode ``i`` is reset with the ``i``-th seed spawned from the root seed
 (``numpy.random.SeedSequence(root).spawn``), so every policy meets the same episodes. A
 policy is a baseline name (``random``, ``no_reaction``, ``max_grip``, ``fragile_flag``,
-``predictor_trigger``, or a privileged reference of SlipHold-v2: ``privileged_disturbance``,
-``privileged_disturbance_late``, ``privileged_slip_onset``, which run the env with
-``privileged=True``),
+``predictor_trigger``, ``predictor_trigger:<c>``, ``constant_grip:<g>``, or a privileged
+reference of SlipHold-v2: ``privileged_disturbance``, ``privileged_disturbance_late``,
+``privileged_slip_onset``, which run the env with ``privileged=True``),
 a safe policy directory (:mod:`~softgrasp_gym.agents.safe_policy`, loaded without unpickling),
 or, with ``trust_pickle``, the ``model.zip`` of a ``softgrasp train`` run; ``policy.json`` or
 ``run.json`` says which algorithm and observation wrappers to rebuild.
@@ -31,22 +31,41 @@ BASELINES = ("random", "no_reaction", "max_grip", "fragile_flag", "predictor_tri
 #: ``constant_grip:<g>``: the grip action held at ``g`` in [-1, 1] all episode (0 is
 #: ``no_reaction``'s nominal grip, 1 ``max_grip``'s full squeeze)
 CONSTANT_GRIP = "constant_grip:"
+#: ``predictor_trigger:<c>``: ``predictor_trigger`` counting only the slip decisions whose
+#: probability is at least ``c`` in [0, 1) towards its k in a row (a confidence threshold, such
+#: as the one the model card calibrates; 0 is ``predictor_trigger``'s rule)
+CONFIDENT_TRIGGER = "predictor_trigger:"
+POLICY_FORMS = (f"{CONSTANT_GRIP}G (G in [-1, 1])", f"{CONFIDENT_TRIGGER}C (C in [0, 1))")
+
+
+def _parameter(spec: str, prefix: str, low: float, high: float, high_included: bool, meaning: str) -> float | None:
+    """The number after ``prefix`` in ``spec``, None if ``spec`` has another form; a ``ValueError``
+    naming a number outside [low, high] (or [low, high))."""
+    if not spec.startswith(prefix):
+        return None
+    text = spec[len(prefix):]
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (low <= value <= high if high_included else low <= value < high):
+        interval = f"[{low:g}, {high:g}{']' if high_included else ')'}"
+        raise ValueError(f"policy {spec!r}: {meaning} must be a number in {interval}, got {text!r}")
+    return value
 
 
 def constant_grip_level(spec: str) -> float | None:
     """The grip of a ``constant_grip:<g>`` policy, None for any other policy; a ``ValueError``
     naming a level that is not a number in [-1, 1]."""
-    if not spec.startswith(CONSTANT_GRIP):
-        return None
-    text = spec[len(CONSTANT_GRIP):]
-    try:
-        level = float(text)
-    except ValueError:
-        level = float("nan")
-    if not -1.0 <= level <= 1.0:
-        raise ValueError(f"policy {spec!r}: the constant grip must be a number in [-1, 1] "
-                         f"(0 the nominal grip, 1 the full squeeze), got {text!r}")
-    return level
+    return _parameter(spec, CONSTANT_GRIP, -1.0, 1.0, True, "the constant grip (0 the nominal grip, 1 the full squeeze)")
+
+
+def trigger_confidence(spec: str) -> float | None:
+    """The confidence threshold of ``predictor_trigger`` (0) or ``predictor_trigger:<c>``, None for
+    any other policy; a ``ValueError`` naming a threshold that is not a number in [0, 1)."""
+    if spec == "predictor_trigger":
+        return 0.0
+    return _parameter(spec, CONFIDENT_TRIGGER, 0.0, 1.0, False, "the trigger's confidence threshold")
 
 
 def episode_seeds(root: int, n: int) -> list[int]:
@@ -103,7 +122,8 @@ def _baseline(spec: str, env: gym.Env, seed: int, predictor: str | None) -> Load
     from softgrasp_gym.wrappers.predictor import DEFAULT_PREDICTOR, primes_predictors
 
     name = f"{spec} ({predictor or DEFAULT_PREDICTOR})"
-    trigger = baselines.PredictorTrigger(space, 1, predictor, prime=primes_predictors(env))  # SlipHold-v2: pre-roll
+    trigger = baselines.PredictorTrigger(space, 1, predictor, confidence=trigger_confidence(spec),
+                                         prime=primes_predictors(env))  # SlipHold-v2: pre-roll
     return LoadedPolicy(trigger, ObservationSetup(), name)
 
 
@@ -116,7 +136,7 @@ def _trained(spec: str, trust_pickle: bool) -> tuple[Any, str, ObservationSetup,
         policy, config = safe_policy.load_safe_policy(path)
         return policy, config["env_id"], _setup(config["observation"], str(path / safe_policy.CONFIG)), config["name"]
     if path.suffix != ".zip":
-        raise ValueError(f"unknown policy {spec!r}; expected one of {BASELINES}, {CONSTANT_GRIP}G (G in [-1, 1]), "
+        raise ValueError(f"unknown policy {spec!r}; expected one of {BASELINES}, {', '.join(POLICY_FORMS)}, "
                          "a safe policy directory (softgrasp export-policy) or a model .zip (with --trust-pickle)")
     run = safe_policy.read_run(path)
     if not trust_pickle:
@@ -139,7 +159,7 @@ def load_policy(spec: str, env_id: str, env_options: dict[str, Any], seed: int =
             checks, a run on another env, or a policy whose action or observation space
             does not match the env.
     """
-    if spec in BASELINES or constant_grip_level(spec) is not None:
+    if spec in BASELINES or constant_grip_level(spec) is not None or trigger_confidence(spec) is not None:
         privileged = spec in PRIVILEGED_BASELINES
         probe = gym.make(env_id, **{**env_options, "privileged": True} if privileged else env_options)
         try:

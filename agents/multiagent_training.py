@@ -35,7 +35,7 @@ import gymnasium as gym
 import numpy as np
 
 from softgrasp_gym.agents.hyperparams import HYPERPARAMS_DIR, load_hyperparams
-from softgrasp_gym.agents.training import ObservationSetup, versions
+from softgrasp_gym.agents.training import ObservationSetup, silent_logger, versions
 from softgrasp_gym.io import atomic_path, atomic_write_text
 from softgrasp_gym.tasks.dual_arm_recovery import AGENTS, HELPER, HELPER_HOME, HOLDER, HOLDER_PROTOCOL
 
@@ -188,6 +188,7 @@ def train_team(out: str | pathlib.Path, *, seed: int, rounds: int, timesteps: in
             models[agent].set_env(venv)
         else:
             models[agent] = PPO(hp.policy, venv, seed=seed, verbose=0, device="cpu", **hp.algorithm_kwargs())
+            models[agent].set_logger(silent_logger())
         log(f"round {r + 1}/{rounds}: {agent} learns for {timesteps} steps against the "
             f"{'protocol' if partner.policy is None else 'current'} {other}")
         start = time.perf_counter()

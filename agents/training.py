@@ -178,6 +178,14 @@ def versions() -> dict[str, str]:
     return {name: version(name) for name in ("softgrasp-gym", "mujoco", "gymnasium", "stable_baselines3", "torch")}
 
 
+def silent_logger():
+    """An SB3 logger that writes nothing: without one, every ``learn`` at ``verbose=0`` and
+    no TensorBoard directory makes an empty ``SB3-<date>`` folder in the temporary directory."""
+    from stable_baselines3.common.logger import Logger
+
+    return Logger(folder=None, output_formats=[])
+
+
 def _write_json(path: pathlib.Path, data: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
 
@@ -260,6 +268,8 @@ def train(
         hp.policy, venv, seed=seed, verbose=0, device="cpu",
         tensorboard_log=str(out / "tb") if tensorboard else None, **hp.algorithm_kwargs(),
     )
+    if not tensorboard:
+        model.set_logger(silent_logger())
     record = {
         "algo": algo,
         "env_id": env_id,

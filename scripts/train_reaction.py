@@ -19,6 +19,7 @@ import time
 import gymnasium as gym
 
 import softgrasp_gym  # noqa: F401
+from softgrasp_gym.agents.training import silent_logger
 from softgrasp_gym.io import atomic_write_text
 from softgrasp_gym.leaderboard import git_commit
 from softgrasp_gym.wrappers.primitives import OneDecision, ReactionFeatures
@@ -57,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     env = make_env(args.env, args.seed)
     algo = {"dqn": DQN, "ppo": PPO}[args.algo]
     model = algo("MlpPolicy", env, seed=args.seed, device="cpu", verbose=0, **HYPERPARAMS[args.algo])
+    model.set_logger(silent_logger())
     start = time.perf_counter()
     model.learn(total_timesteps=args.timesteps, progress_bar=True)
     seconds = time.perf_counter() - start

@@ -7,7 +7,8 @@ the failures as they happen; per episode it records the first trigger, the distu
 (SlipHold-v2's privileged clock; None on tasks without it), the labelled slip onset and the
 drop (s after the hand-over). With ``--phase-gate RECOGNISER`` the trigger is gated by the
 recognised phase (:class:`~softgrasp_gym.wrappers.PhaseGate` over a
-:class:`~softgrasp_gym.wrappers.RecognisedPrimitive`).
+:class:`~softgrasp_gym.wrappers.RecognisedPrimitive`); with ``--confidence C`` only slip
+decisions of probability >= C count towards the trigger (``OnlinePredictor``'s ``confidence``).
 
     python scripts/trigger_lead.py --task SlipHold-v2 --predictor softhand-averta17-v1-gru1 \
         --out docs/leaderboard/SlipHold-v2-trigger-lead.json [--phase-gate softhand-averta17-primitive-glove]
@@ -91,17 +92,22 @@ def main() -> None:
     parser.add_argument("--predictor", required=True)
     parser.add_argument("--out", type=pathlib.Path, required=True)
     parser.add_argument("--phase-gate", default=None, metavar="RECOGNISER", help="gate the trigger by this recogniser's phase")
+    parser.add_argument("--confidence", type=float, default=0.0,
+                        help="least probability of a slip decision that counts towards the trigger, in [0, 1) (default 0)")
     args = parser.parse_args()
+    if not 0.0 <= args.confidence < 1.0:
+        parser.error(f"--confidence must be in [0, 1), got {args.confidence!r}")
     spec = load_spec(args.task)
     env = gym.make(spec.env_id, **spec.options, privileged=True)
     if args.phase_gate is None:
-        env = FailurePredictorObservation(env, args.predictor)
+        env = FailurePredictorObservation(env, args.predictor, confidence=args.confidence)
     else:
-        env = FailurePredictorObservation(RecognisedPrimitive(env, args.phase_gate), args.predictor, gate=PhaseGate())
+        env = FailurePredictorObservation(RecognisedPrimitive(env, args.phase_gate), args.predictor,
+                                          confidence=args.confidence, gate=PhaseGate())
     seeds = episode_seeds(spec.root_seed, spec.episodes)
     records = [play(env, seed) for seed in tqdm(seeds, desc=f"{args.task} trigger lead", unit="episode")]
     doc = {"task": args.task, "env_id": spec.env_id, "predictor": args.predictor, "phase_gate": args.phase_gate,
-           "root_seed": spec.root_seed,
+           "confidence": args.confidence, "root_seed": spec.root_seed,
            "commit": git_commit(), "summary": summary(records, spec.root_seed, "disturbance" in env.observation_space.spaces),
            "records": records}
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -8,7 +8,7 @@ import pathlib
 import sys
 
 from softgrasp_gym import render as render_cli
-from softgrasp_gym.agents.evaluation import BASELINES
+from softgrasp_gym.agents.evaluation import BASELINES, POLICY_FORMS
 from softgrasp_gym.agents.hyperparams import HYPERPARAMS
 from softgrasp_gym.arguments import json_object, non_negative_float, positive_int, seed
 from softgrasp_gym.datasets import cli as dataset_cli
@@ -63,7 +63,8 @@ def _add_agent_parsers(sub) -> None:
     train.add_argument("--resume", action="store_true", help="with --seeds: keep finished seeds, restart the others")
     evaluate = sub.add_parser("evaluate", help="success, drop and crush rates, mean effort, episodes/s of a policy")
     evaluate.add_argument("--policy", required=True,
-                          help=" | ".join(BASELINES) + " (the privileged_* ones: SlipHold-v2 and -v3 only) | constant_grip:G (G in [-1, 1]) | a safe "
+                          help=" | ".join(BASELINES) + " (the privileged_* ones: SlipHold-v2 and -v3 only) | "
+                               + " | ".join(POLICY_FORMS) + " | a safe "
                                "policy DIR (softgrasp export-policy) | PATH.zip (with --trust-pickle)")
     evaluate.add_argument("--trust-pickle", action="store_true",
                           help="allow an SB3 .zip policy: loading it runs code pickled into it (trusted files only)")

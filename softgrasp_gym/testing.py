@@ -223,31 +223,40 @@ def assert_bit_identical(a: Any, b: Any, where: str = "") -> None:
         raise AssertionError(f"{where}: {a!r} != {b!r}")
 
 
-def rollout(env: gym.Env, seed: int, n_steps: int) -> Iterator[tuple[Any, ...]]:
+def rollout(env: gym.Env, seed: int, n_steps: int, max_resets: int | None = None) -> Iterator[tuple[Any, ...]]:
     """Reset ``env`` with ``seed`` and step it with actions from a copy of its action space
     seeded with ``seed``, resetting (unseeded) after an episode ends.
 
     Yields ``(obs, info)`` for the reset, then ``(obs, reward, terminated, truncated,
-    info)`` per step. Unwrapped envs keep going past their time limit.
+    info)`` per step. Unwrapped envs keep going past their time limit. With ``max_resets``
+    the rollout ends at that many unseeded resets (their records yielded) even before
+    ``n_steps``: random actions drop a held object within a few steps, and each reset's
+    scripted hand-over costs a hundred physics steps.
     """
     space = copy.deepcopy(env.action_space)
     space.seed(seed)
     yield env.reset(seed=seed)
+    resets = 0
     for _ in range(n_steps):
         result = env.step(space.sample())
         yield result
         if result[2] or result[3]:
             yield env.reset()
+            resets += 1
+            if resets == max_resets:
+                return
 
 
-def check_determinism(env_id: str, seed: int, n_steps: int = 200, **options: Any) -> None:
+def check_determinism(env_id: str, seed: int, n_steps: int = 200, max_resets: int | None = None,
+                      **options: Any) -> None:
     """Two envs made with the same options and seed, stepped with the same seeded random
-    actions, must give bit-identical observations (IMU included), rewards, flags and infos
-    (``reward_terms`` included). Raises AssertionError naming the first differing step/key.
+    actions (:func:`rollout`, ``n_steps`` and ``max_resets`` as there), must give bit-identical
+    observations (IMU included), rewards, flags and infos (``reward_terms`` included). Raises
+    AssertionError naming the first differing step/key.
     """
     envs = [gym.make(env_id, **options) for _ in range(2)]
     try:
-        for step, (a, b) in enumerate(zip(*(rollout(env, seed, n_steps) for env in envs))):
+        for step, (a, b) in enumerate(zip(*(rollout(env, seed, n_steps, max_resets) for env in envs))):
             assert_bit_identical(a, b, f"{env_id} {options} seed={seed} record {step} (0 = reset)")
     finally:
         for env in envs:

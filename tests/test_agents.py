@@ -70,6 +70,19 @@ def test_predictor_trigger_squeezes_when_the_wrapper_triggers(slip_net):
         policy.predict(batch(obs))
 
 
+def test_a_confident_predictor_trigger_is_named_by_its_threshold(slip_net):
+    plain = load_policy("predictor_trigger", ENV_ID, {}, predictor=str(slip_net))
+    confident = load_policy("predictor_trigger:0.62", ENV_ID, {}, predictor=str(slip_net))
+    assert plain.policy.features.online.confidence == 0.0
+    assert confident.policy.features.online.confidence == 0.62
+    assert confident.name == f"predictor_trigger:0.62 ({slip_net})"
+    wrapped = FailurePredictorObservation(gym.make(ENV_ID), slip_net, confidence=0.62)
+    assert wrapped.predictor.online.confidence == 0.62 == wrapped._saved_kwargs["confidence"]
+    for spec in ("predictor_trigger:1", "predictor_trigger:", "predictor_trigger:-0.1", "predictor_trigger:high"):
+        with pytest.raises(ValueError, match=r"the trigger's confidence threshold must be a number in \[0, 1\)"):
+            load_policy(spec, ENV_ID, {}, predictor=str(slip_net))
+
+
 # -- hyper-parameters ---------------------------------------------------------------------
 def test_shipped_hyperparams_parse_into_typed_objects():
     ppo = load_hyperparams("ppo", ENV_ID)
@@ -130,11 +143,16 @@ def test_bad_recurrent_hyperparams_are_clear_errors(entries, message):
         parse("recurrent_ppo", entries)
 
 
-def test_recurrent_ppo_trains_and_records_its_lstm(tmp_path):
+def test_recurrent_ppo_trains_and_records_its_lstm(tmp_path, monkeypatch):
+    import tempfile
+
     from sb3_contrib import RecurrentPPO
 
     from softgrasp_gym.agents.training import train
 
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))  # where SB3's default logger makes its folder
     hp = tmp_path / "hp.yml"
     hp.write_text(f"{ENV_ID}: {{n_envs: 2, imu_window: 1, n_steps: 32, batch_size: 32, n_epochs: 1, lstm_hidden_size: 8}}\n")
     model = train("recurrent_ppo", ENV_ID, 0, tmp_path / "run", timesteps=64, hyperparams_path=hp, eval_episodes=1,
@@ -143,6 +161,7 @@ def test_recurrent_ppo_trains_and_records_its_lstm(tmp_path):
     assert record["algo"] == "recurrent_ppo" and record["status"] == "done"
     assert record["hyperparams"]["policy"] == "MultiInputLstmPolicy"
     assert RecurrentPPO.load(model, device="cpu").policy.lstm_actor.hidden_size == 8
+    assert list(scratch.glob("SB3-*")) == []  # no empty SB3-<date> log folder left behind
 
 
 def test_subprocess_training_envs_step_as_the_in_process_ones(slip_net):

@@ -408,8 +408,12 @@ def scripted_run(obj: str, grasp: str, mass: float, seed: int, effort: float | N
 
 
 SEEDS = range(10)
+#: the tests that read the same cached runs (the rough cylinder's v0 grasps) share a pytest-xdist
+#: worker (``--dist loadgroup``, pyproject.toml), so each run is simulated once
+shares_v0_runs = pytest.mark.xdist_group("scripted_v0_runs")
 
 
+@shares_v0_runs
 def test_scripted_lateral_grasp_lifts_200g_rough_cylinder():
     grasp = grasp_for("cylinder_rough")
     assert grasp == "lateral"
@@ -420,6 +424,7 @@ def test_scripted_lateral_grasp_lifts_200g_rough_cylinder():
     assert wins >= 7
 
 
+@shares_v0_runs
 def test_scripted_top_grasp_lifts_200g_rough_cylinder():
     runs = [scripted_run("cylinder_rough", "top", 0.2, seed) for seed in SEEDS]
     wins = sum(r["success"] for r in runs)
@@ -442,7 +447,7 @@ def test_weak_closure_drops_700g_smooth_cylinder():
         assert r["lift"] < LIFT_TARGET  # not held at the target when the episode ends
 
 
-@pytest.mark.parametrize("version", ["v0", "v1", "v2", "v3"])
+@pytest.mark.parametrize("version", [pytest.param("v0", marks=shares_v0_runs), "v1", "v2", "v3"])
 @pytest.mark.parametrize("grasp", ["lateral", "top"])
 def test_stable_grasp_creeps_less_than_1mm_in_5s(grasp, version):
     runs = {seed: scripted_run("cylinder_rough", grasp, 0.2, seed, version=version) for seed in SEEDS}

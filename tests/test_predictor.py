@@ -300,6 +300,40 @@ def test_trigger_needs_k_same_slip_decisions_in_a_row(mode):
     assert not d.triggered[0] and d.pred[0] == -1 and d.trigger_class[0] == -1
 
 
+class Probabilities(Scripted):
+    """Decides with the class probabilities written in channels 0-2 of IMU 0 of each sample."""
+
+    def forward_stateful(self, x, state=None):
+        state = self.zero_state(x.shape[0]) if state is None else state
+        return torch.log(self.normalize(x)[..., :3]), state
+
+
+def test_a_confidence_threshold_counts_only_confident_slip_decisions_as_the_offline_rule():
+    from softgrasp_gym.predictor.evaluate import first_triggers
+
+    n_envs, n_ticks, hop = 8, 30, 14
+    decisions = np.random.default_rng(0).dirichlet([1.0, 1.0, 1.0], size=(n_ticks, n_envs)).astype(np.float32)
+    firsts = {}
+    for confidence in (0.0, 0.5):
+        online = OnlinePredictor(Probabilities(), n_envs, window=hop, k=3, confidence=confidence)
+        first, seen = np.full(n_envs, -1), []
+        for tick in range(n_ticks):
+            x = np.full((n_envs, 16, 6), 1.0 / 3.0, dtype=np.float32)
+            x[:, 0, :3] = decisions[tick]
+            for i in range(hop):
+                d = online.push(x)
+            seen.append(d.probs)
+            first[d.trigger & (first < 0)] = tick * hop + hop - 1
+        ticks = np.arange(n_ticks) * hop + hop - 1
+        expected, _ = first_triggers(np.array(seen), ticks, success=0, k=3, confidence=confidence)
+        assert first.tolist() == expected.tolist(), confidence
+        firsts[confidence] = first
+    assert (firsts[0.0] >= 0).sum() > (firsts[0.5] >= 0).sum() > 0  # the threshold holds some triggers back
+    for bad in (1.0, -0.1, float("nan"), True):
+        with pytest.raises(ValueError, match=r"confidence must be a number in \[0, 1\)"):
+            OnlinePredictor(Scripted(), 1, window=14, confidence=bad)
+
+
 def test_rate_and_k_are_configurable():
     online = OnlinePredictor(Scripted(), 1, window=10, inference_rate=10.0, k=2)
     assert online.hop == 7

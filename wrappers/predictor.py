@@ -101,11 +101,13 @@ def resolve_predictor(predictor: Any) -> tuple[Any, dict[str, Any]]:
 class PredictorFeatures:
     """One :class:`OnlinePredictor` over ``n_envs`` environments and the features it yields."""
 
-    def __init__(self, predictor: Any, n_envs: int, *, mode: str = "windowed", k: int = 5, inference_rate: float = 5.0):
+    def __init__(self, predictor: Any, n_envs: int, *, mode: str = "windowed", k: int = 5, inference_rate: float = 5.0,
+                 confidence: float = 0.0):
         from softgrasp_gym.predictor import OnlinePredictor
 
         model, config = resolve_predictor(predictor)
-        self.online = OnlinePredictor(model, n_envs, config=config, mode=mode, k=k, inference_rate=inference_rate)
+        self.online = OnlinePredictor(model, n_envs, config=config, mode=mode, k=k, inference_rate=inference_rate,
+                                      confidence=confidence)
         self.n_envs = n_envs
         self.classes = tuple(model.classes)
         self.n_imu = model.n_imu
@@ -202,7 +204,7 @@ class FailurePredictorObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
     Args:
         env: env with a ``Dict`` observation holding ``"imu"`` ``(window, n_imu, 6)``.
         predictor: pretrained name, checkpoint directory or ``(model, config)``.
-        mode, k, inference_rate: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
+        mode, k, inference_rate, confidence: as :class:`~softgrasp_gym.predictor.OnlinePredictor`.
         gate: a :class:`~softgrasp_gym.wrappers.PhaseGate`: decisions count towards the
             trigger only in the phases it allows, read from the ``primitive_probs`` and
             ``primitive_time`` of an inner :class:`~softgrasp_gym.wrappers.RecognisedPrimitive`.
@@ -213,9 +215,9 @@ class FailurePredictorObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """
 
     def __init__(self, env: gym.Env, predictor: Any = DEFAULT_PREDICTOR, *, mode: str = "windowed",
-                 k: int = 5, inference_rate: float = 5.0, gate: Any = None) -> None:
+                 k: int = 5, inference_rate: float = 5.0, confidence: float = 0.0, gate: Any = None) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, predictor=predictor, mode=mode, k=k, inference_rate=inference_rate,
-                                                 gate=gate)  # fmt: skip
+                                                 confidence=confidence, gate=gate)  # fmt: skip
         gym.Wrapper.__init__(self, env)
         imu = _imu_space(env)
         if gate is not None:
@@ -225,7 +227,8 @@ class FailurePredictorObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
                 raise ValueError(f"gate must be a PhaseGate or None, got {gate!r}")
             gate.check_space(env.observation_space)
         self.gate = gate
-        self.predictor = PredictorFeatures(predictor, 1, mode=mode, k=k, inference_rate=inference_rate)
+        self.predictor = PredictorFeatures(predictor, 1, mode=mode, k=k, inference_rate=inference_rate,
+                                           confidence=confidence)
         self.predictor.check_env_space(imu)
         clash = sorted(set(FEATURE_KEYS) & set(env.observation_space.spaces))
         if clash:

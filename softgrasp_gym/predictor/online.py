@@ -94,6 +94,10 @@ class OnlinePredictor:
         inference_rate: decisions per second (5 Hz); ``sample_rate / inference_rate`` must
             be a whole number of samples (70 Hz: 5 -> every 14, 10 -> every 7).
         k: consecutive identical slip decisions that fire the trigger (5).
+        confidence: in [0, 1), the least probability of its class for a slip decision to count
+            towards the ``k``; one below it breaks the run, as a "success" decision does (0: the
+            paper's rule; the model card calibrates one per network, the rule of
+            :func:`~softgrasp_gym.predictor.evaluate.first_triggers`).
 
     Raises:
         ValueError: any argument out of range, a sample-rate or layout mismatch between the
@@ -111,6 +115,7 @@ class OnlinePredictor:
         window: int | None = None,
         inference_rate: float = 5.0,
         k: int = 5,
+        confidence: float = 0.0,
     ):
         if not isinstance(model, IMUNet):
             raise ValueError(f"expected a softgrasp_gym.predictor network, got {type(model).__name__}")
@@ -122,6 +127,9 @@ class OnlinePredictor:
             )
         self.n_envs = _int(n_envs, "n_envs")
         self.k = _int(k, "k")
+        if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0.0 <= confidence < 1.0:
+            raise ValueError(f"confidence must be a number in [0, 1), got {confidence!r}")
+        self.confidence = float(confidence)
         self.sample_rate = _rate(sample_rate, "sample_rate")
         self.inference_rate = _rate(inference_rate, "inference_rate")
         hop = self.sample_rate / self.inference_rate
@@ -305,7 +313,7 @@ class OnlinePredictor:
         pred = probs.argmax(axis=1)
         self._pred[due] = pred
         self._probs[due] = probs
-        slip = (pred != self.success) & counts
+        slip = (pred != self.success) & counts & (probs[np.arange(due.size), pred] >= self.confidence)
         same = slip & (pred == self._run_class[due])
         run = np.where(same, self._run[due] + 1, np.where(slip, 1, 0))
         self._run[due] = run
