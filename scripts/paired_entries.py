@@ -25,9 +25,13 @@ from softgrasp_gym.leaderboard import wilson
 OUTCOMES = ("success", "dropped", "crushed")
 
 
-def read_records(results: pathlib.Path, task: str, entry: str) -> list[dict]:
+def records_path(results: pathlib.Path, task: str, entry: str) -> pathlib.Path:
     folder, _, name = entry.rpartition(":")
-    path = (pathlib.Path(folder) if folder else results) / task / f"{name}.episodes.jsonl"
+    return (pathlib.Path(folder) if folder else results) / task / f"{name}.episodes.jsonl"
+
+
+def read_records(results: pathlib.Path, task: str, entry: str) -> list[dict]:
+    path = records_path(results, task, entry)
     if not path.is_file():
         raise SystemExit(f"no episode records {path} (run the entry with --episode-records)")
     try:
@@ -48,8 +52,14 @@ def table(task: str, entries: list[str], results: pathlib.Path) -> str:
             raise SystemExit(f"{entry} ran other episodes than {entries[0]} (episode seeds differ)")
     n = len(seeds)
     base = [r["success"] for r in runs[entries[0]]]
-    lines = [f"{task}, {n} episodes, paired by episode seed; against {entries[0]}: episodes won only by the entry / "
-             "only by it, exact McNemar p", "",
+    names = [entry.rpartition(":")[2] for entry in entries]
+    label = dict(zip(entries, names if len(set(names)) == len(names) else entries))
+    sources = {}
+    for entry in entries:
+        sources.setdefault(str(records_path(results, task, entry).parent), []).append(label[entry])
+    lines = [f"{task}, {n} episodes, paired by episode seed; against {label[entries[0]]}: episodes won only by the "
+             "entry / only by it, exact McNemar p. Read from "
+             + "; ".join(f"{folder}/ ({', '.join(found)})" for folder, found in sources.items()) + ".", "",
              "| entry | success [95 %] | drops | crushes | won only here / only there | McNemar p |",
              "|---|---|---|---|---|---|"]
     for entry, records in runs.items():
@@ -63,7 +73,7 @@ def table(task: str, entries: list[str], results: pathlib.Path) -> str:
             there = sum(b and not w for w, b in zip(won, base))
             p = stats.binomtest(min(here, there), here + there, 0.5).pvalue if here + there else 1.0
             paired = f"{here} / {there}", f"{p:.3g}"
-        lines.append(f"| {entry} | {sum(won) / n:.3f} [{low:.3f}, {high:.3f}] | {rates[0]:.3f} | {rates[1]:.3f} | "
+        lines.append(f"| {label[entry]} | {sum(won) / n:.3f} [{low:.3f}, {high:.3f}] | {rates[0]:.3f} | {rates[1]:.3f} | "
                      f"{paired[0]} | {paired[1]} |")
     return "\n".join(lines) + "\n"
 

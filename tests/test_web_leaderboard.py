@@ -19,6 +19,9 @@ from softgrasp_gym import cli
 REPO = pathlib.Path(__file__).resolve().parents[1]
 TASK = "SlipHold-v0"
 HOSTILE = '<script>window.pwned = 1</script><img src=x onerror="window.pwned = 2">'
+#: one pytest-xdist worker runs the module (``--dist loadgroup``), so the site is rendered and
+#: Chromium started once
+pytestmark = pytest.mark.xdist_group("web_leaderboard")
 
 
 @pytest.fixture(scope="module")
