@@ -23,7 +23,9 @@
 #   tuned      PPO on the sweep's winning config (reward without the effort term, gSDE) at
 #              100 000 steps, 5 seeds (group ppo-tuned); tuned-predictor the same observing the
 #              v1 GRU, tuned-shaped the same trained on its FailurePredictorReward shaping;
-#              tuned-curves the learning curves of those trained (20 episodes per evaluation)
+#              tuned-curves the learning curves of those trained (20 episodes per evaluation);
+#              on SlipHold-v3 tuned-predictor-v3 the tuned learner observing the v3 GRU
+#              (softhand-averta17-v3-gru1; group ppo-tuned+predictor-v3), tuned-predictor-v3-curves its curves
 #   sac        SAC (agents/hyperparams/sac.yml: the tuned PPO's reward and budget, 100 000 steps), 5 seeds
 #              (group sac); sac-curves its learning curves
 #   recurrent  RecurrentPPO (agents/hyperparams/recurrent_ppo.yml: the tuned PPO with an LSTM, observing
@@ -44,8 +46,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 TASK=${TASK:-SlipHold-v2}
 case $TASK in  # each task's GRU: trained on the physics its env runs
-  SlipHold-v2) PREDICTOR=softhand-averta17-v1-gru1 TRIGGER_ENTRY=predictor_trigger_v1 SELECTION=docs/leaderboard/selection ;;
-  SlipHold-v3) PREDICTOR=softhand-averta17-v2-gru1 TRIGGER_ENTRY=predictor_trigger_v2 SELECTION=docs/leaderboard/SlipHold-v3-selection ;;
+  SlipHold-v2) PREDICTOR=softhand-averta17-v1-gru1 TRIGGER_ENTRY=predictor_trigger_v1 SELECTION=docs/leaderboard/selection
+               V3_PREDICTOR= ;;
+  SlipHold-v3) PREDICTOR=softhand-averta17-v2-gru1 TRIGGER_ENTRY=predictor_trigger_v2 SELECTION=docs/leaderboard/SlipHold-v3-selection
+               V3_PREDICTOR=softhand-averta17-v3-gru1 ;;  # trained on physics v3's files (v2's model, solved faster)
   *) echo "unknown TASK $TASK; expected SlipHold-v2 or SlipHold-v3" >&2; exit 2 ;;
 esac
 LOG=leaderboards/results/$TASK/COMMAND
@@ -64,7 +68,8 @@ DEV_EPISODES=60
 TUNED=(--hyperparams agents/hyperparams/sweeps/sliphold_v2_effort0-gsde.yml --timesteps 100000)
 TUNED_NAMES=(ppo-tuned ppo-tuned-predictor ppo-tuned-shaped)
 declare -A LABELS=([ppo-tuned]="PPO tuned" [ppo-tuned-predictor]="PPO tuned + predictor observation"
-                   [ppo-tuned-shaped]="PPO tuned + predictor reward" [sac]=SAC [recurrent-ppo]=RecurrentPPO)
+                   [ppo-tuned-shaped]="PPO tuned + predictor reward" [sac]=SAC [recurrent-ppo]=RecurrentPPO
+                   [ppo-tuned-predictor-v3]="PPO tuned + v3 GRU observation")
 source scripts/train_and_enter.sh
 
 stage() {
@@ -89,6 +94,11 @@ stage() {
     tuned-shaped) EVAL_EPISODES=20 train_and_enter ppo-tuned-shaped ppo-tuned+predictor-reward "${TUNED[@]}" \
                     --predictor-reward "$PREDICTOR" ;;
     tuned-curves) plot_curves docs/leaderboard/$TASK-learning-tuned.png "${TUNED_NAMES[@]}" ;;
+    tuned-predictor-v3)  # the tuned learner observing the v3 GRU, the best trigger of SlipHold-v3 (README)
+      [ -n "$V3_PREDICTOR" ] || { echo "tuned-predictor-v3 is a SlipHold-v3 stage" >&2; exit 2; }
+      EVAL_EPISODES=20 train_and_enter ppo-tuned-predictor-v3 ppo-tuned+predictor-v3 "${TUNED[@]}" \
+        --predictor-observation "$V3_PREDICTOR" ;;
+    tuned-predictor-v3-curves) plot_curves docs/leaderboard/$TASK-learning-tuned-predictor-v3.png ppo-tuned-predictor-v3 ;;
     sac) EVAL_EPISODES=20 ALGO=sac train_and_enter sac sac ;;
     sac-curves) plot_curves docs/leaderboard/$TASK-learning-sac.png sac ;;
     recurrent) EVAL_EPISODES=20 ALGO=recurrent_ppo train_and_enter recurrent-ppo recurrent-ppo ;;
@@ -100,7 +110,7 @@ stage() {
       for grip in 0.75 0.25; do board --entry "constant_grip_$grip" --policy "constant_grip:$grip"; done ;;
     select)  # every tuned seed on the sweep's development episodes: the seed a user would pick, without the spec's
       mkdir -p "$SELECTION"
-      for name in "${TUNED_NAMES[@]}" recurrent-ppo; do
+      for name in "${TUNED_NAMES[@]}" ppo-tuned-predictor-v3 recurrent-ppo; do
         [ -d "$RUNS/$name" ] || continue
         for seed in "${SEEDS[@]}"; do
           out="$SELECTION/$name-seed$seed.json"
@@ -119,7 +129,7 @@ stage() {
       timed python scripts/grip_reaction.py --policies "${policies[@]}" --episodes 30 --seed 4242 --env "softgrasp/$TASK" \
         --out docs/leaderboard/$TASK-reaction.json ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
-            "tuned-predictor, tuned-shaped, tuned-curves, sac, sac-curves, recurrent, recurrent-curves, recurrent-reaction," \
+            "tuned-predictor, tuned-shaped, tuned-curves, tuned-predictor-v3, tuned-predictor-v3-curves, sac, sac-curves, recurrent, recurrent-curves, recurrent-reaction," \
             "constant, select or reaction" >&2; exit 2 ;;
   esac
 }
