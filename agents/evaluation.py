@@ -38,7 +38,8 @@ CONFIDENT_TRIGGER = "predictor_trigger:"
 POLICY_FORMS = (f"{CONSTANT_GRIP}G (G in [-1, 1])", f"{CONFIDENT_TRIGGER}C (C in [0, 1))")
 
 
-def _parameter(spec: str, prefix: str, low: float, high: float, high_included: bool, meaning: str) -> float | None:
+def _parameter(spec: str, prefix: str, low: float, high: float, high_included: bool, meaning: str,
+               hint: str = "") -> float | None:
     """The number after ``prefix`` in ``spec``, None if ``spec`` has another form; a ``ValueError``
     naming a number outside [low, high] (or [low, high))."""
     if not spec.startswith(prefix):
@@ -50,14 +51,14 @@ def _parameter(spec: str, prefix: str, low: float, high: float, high_included: b
         value = float("nan")
     if not (low <= value <= high if high_included else low <= value < high):
         interval = f"[{low:g}, {high:g}{']' if high_included else ')'}"
-        raise ValueError(f"policy {spec!r}: {meaning} must be a number in {interval}, got {text!r}")
+        raise ValueError(f"policy {spec!r}: {meaning} must be a number in {interval}{hint}, got {text!r}")
     return value
 
 
 def constant_grip_level(spec: str) -> float | None:
     """The grip of a ``constant_grip:<g>`` policy, None for any other policy; a ``ValueError``
     naming a level that is not a number in [-1, 1]."""
-    return _parameter(spec, CONSTANT_GRIP, -1.0, 1.0, True, "the constant grip (0 the nominal grip, 1 the full squeeze)")
+    return _parameter(spec, CONSTANT_GRIP, -1.0, 1.0, True, "the constant grip", " (0 the nominal grip, 1 the full squeeze)")
 
 
 def trigger_confidence(spec: str) -> float | None:

@@ -163,9 +163,10 @@ def check_registered_env(
     *,
     allowed: Sequence[tuple[str, str]] = ALLOWED_WARNINGS,
     check_render: bool = True,
+    check_sb3: bool = True,
     **options: Any,
 ) -> list[warnings.WarningMessage]:
-    """Run Gymnasium's and SB3's ``check_env`` on ``gym.make(env_id, **options).unwrapped``.
+    """Run Gymnasium's and (with ``check_sb3``) SB3's ``check_env`` on ``gym.make(env_id, **options).unwrapped``.
 
     Also steps the wrapped env twice (Gymnasium's passive checker) and, with
     ``check_render``, checks the ``rgb_array`` render mode (needs an OpenGL backend: set
@@ -186,7 +187,8 @@ def check_registered_env(
             for _ in range(2):  # the passive checker compares reset/step and step/step infos
                 env.step(env.action_space.sample())
             gym_check_env(env.unwrapped, skip_render_check=True)
-            sb3_check_env(env.unwrapped, warn=True, skip_render_check=True)
+            if check_sb3:
+                sb3_check_env(env.unwrapped, warn=True, skip_render_check=True)
         finally:
             env.close()
         if check_render:

@@ -122,7 +122,10 @@ def test_env_checkers_pass_without_unexpected_warnings(env_id, options):
     # The allow-list is softgrasp_gym.testing.ALLOWED_WARNINGS; each entry is justified
     # there: Gymnasium's infinite-bound heuristic (IMU readings are unbounded when not
     # saturated) and SB3's "3-D Box is an image" heuristic (imu is a float32 time series).
-    unexpected = check_registered_env(env_id, check_render=False, **options)  # render: test_rgb_array_render
+    # SB3's checker (its policies' space support, its own reset/step checks) on the behaviour
+    # cases: another IMU layout of a hand changes the IMU count, not the kinds of spaces
+    sb3 = (env_id, options) in BEHAVIOUR_CASES
+    unexpected = check_registered_env(env_id, check_render=False, check_sb3=sb3, **options)  # render: test_rgb_array_render
     assert [f"{w.category.__name__}: {w.message}" for w in unexpected] == []
 
 
@@ -264,7 +267,7 @@ def test_invalid_option_raises_naming_it(env_id, key, value, named):
 
 
 # -- physics errors ---------------------------------------------------------------------
-@cases
+@behaviour  # the flag is the physics version's scene setting: the IMU layout does not touch it
 def test_mujoco_autoreset_is_disabled(env_id, options):
     env = make(env_id, options, objects="all").unwrapped
     env.reset(seed=0)

@@ -401,9 +401,14 @@ def test_effort_is_higher_when_a_finger_is_blocked(hand, command):
 
 
 # -- 3. Grasp sanity with the scripted controller -----------------------------------------
-@functools.lru_cache(maxsize=None)
 def scripted_run(obj: str, grasp: str, mass: float, seed: int, effort: float | None = None, version: str = "v0") -> dict:
-    """:func:`softgrasp_gym.testing.scripted_grasp_run` on GraspLift-``version``, cached."""
+    """:func:`softgrasp_gym.testing.scripted_grasp_run` on GraspLift-``version``, cached (on every
+    argument passed by position, so a default and the same value given by name hit one entry)."""
+    return _cached_run(obj, grasp, mass, seed, effort, version)
+
+
+@functools.lru_cache(maxsize=None)
+def _cached_run(obj: str, grasp: str, mass: float, seed: int, effort: float | None, version: str) -> dict:
     return scripted_grasp_run(obj, grasp, mass, seed, effort, physics=version)
 
 
