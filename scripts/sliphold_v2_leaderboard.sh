@@ -25,7 +25,8 @@
 #              v1 GRU, tuned-shaped the same trained on its FailurePredictorReward shaping;
 #              tuned-curves the learning curves of those trained (20 episodes per evaluation);
 #              on SlipHold-v3 tuned-predictor-v3 the tuned learner observing the v3 GRU
-#              (softhand-averta17-v3-gru1; group ppo-tuned+predictor-v3), tuned-predictor-v3-curves its curves
+#              (softhand-averta17-v3-gru1; group ppo-tuned+predictor-v3), tuned-predictor-v3-curves its curves,
+#              tuned-predictor-v3-reaction its seeds' grip reaction (as reaction)
 #   sac        SAC (agents/hyperparams/sac.yml: the tuned PPO's reward and budget, 100 000 steps), 5 seeds
 #              (group sac); sac-curves its learning curves
 #   recurrent  RecurrentPPO (agents/hyperparams/recurrent_ppo.yml: the tuned PPO with an LSTM, observing
@@ -99,6 +100,9 @@ stage() {
       EVAL_EPISODES=20 train_and_enter ppo-tuned-predictor-v3 ppo-tuned+predictor-v3 "${TUNED[@]}" \
         --predictor-observation "$V3_PREDICTOR" ;;
     tuned-predictor-v3-curves) plot_curves docs/leaderboard/$TASK-learning-tuned-predictor-v3.png ppo-tuned-predictor-v3 ;;
+    tuned-predictor-v3-reaction)  # as reaction, for that group alone
+      timed python scripts/grip_reaction.py --policies privileged_disturbance "${SEEDS[@]/#/$RUNS/safe/ppo-tuned-predictor-v3-seed}" \
+        --episodes 30 --seed 4242 --env "softgrasp/$TASK" --out docs/leaderboard/$TASK-reaction-predictor-v3.json ;;
     sac) EVAL_EPISODES=20 ALGO=sac train_and_enter sac sac ;;
     sac-curves) plot_curves docs/leaderboard/$TASK-learning-sac.png sac ;;
     recurrent) EVAL_EPISODES=20 ALGO=recurrent_ppo train_and_enter recurrent-ppo recurrent-ppo ;;
@@ -129,7 +133,7 @@ stage() {
       timed python scripts/grip_reaction.py --policies "${policies[@]}" --episodes 30 --seed 4242 --env "softgrasp/$TASK" \
         --out docs/leaderboard/$TASK-reaction.json ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
-            "tuned-predictor, tuned-shaped, tuned-curves, tuned-predictor-v3, tuned-predictor-v3-curves, sac, sac-curves, recurrent, recurrent-curves, recurrent-reaction," \
+            "tuned-predictor, tuned-shaped, tuned-curves, tuned-predictor-v3, tuned-predictor-v3-curves, tuned-predictor-v3-reaction, sac, sac-curves, recurrent, recurrent-curves, recurrent-reaction," \
             "constant, select or reaction" >&2; exit 2 ;;
   esac
 }
