@@ -3,8 +3,8 @@ success rate with its Wilson 95 % interval, drops and crushes, and against the f
 discordant episodes (won by one entry only) with the exact McNemar p-value (a two-sided
 binomial test on the discordant pairs), as a Markdown table.
 
-    python scripts/paired_entries.py --task SlipHold-v3 --entries predictor_trigger_v2 \
-        predictor_trigger_v3_stream [--results out/same-machine/results] [--out docs/leaderboard/X.md]
+    python scripts/paired_entries.py --task SlipHold-v3 --entries no_reaction privileged_disturbance \
+        [DIR:ENTRY ...] [--results leaderboards/results] [--out docs/leaderboard/X.md]
 
 Reads ``<results>/<task>/<entry>.episodes.jsonl`` (``leaderboard run --episode-records``; the
 default ``<results>`` is ``leaderboards/results``; an entry given as ``DIR:ENTRY`` is read from
