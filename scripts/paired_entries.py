@@ -14,33 +14,31 @@ default ``<results>`` is ``leaderboards/results``; an entry given as ``DIR:ENTRY
 from __future__ import annotations
 
 import argparse
-import json
 import pathlib
 
 from scipy import stats
 
 from softgrasp_gym.io import atomic_write_text
-from softgrasp_gym.leaderboard import wilson
+from softgrasp_gym.leaderboard import read_episode_records, wilson
 
 OUTCOMES = ("success", "dropped", "crushed")
 
 
-def records_path(results: pathlib.Path, task: str, entry: str) -> pathlib.Path:
+def records_folder(results: pathlib.Path, task: str, entry: str) -> tuple[pathlib.Path, str]:
+    """The folder of ``entry``'s records (``DIR:ENTRY``: ``DIR/<task>``) and its name."""
     folder, _, name = entry.rpartition(":")
-    return (pathlib.Path(folder) if folder else results) / task / f"{name}.episodes.jsonl"
+    return (pathlib.Path(folder) if folder else results) / task, name
 
 
 def read_records(results: pathlib.Path, task: str, entry: str) -> list[dict]:
-    path = records_path(results, task, entry)
-    if not path.is_file():
-        raise SystemExit(f"no episode records {path} (run the entry with --episode-records)")
+    folder, name = records_folder(results, task, entry)
     try:
-        records = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-    except json.JSONDecodeError as exc:
-        raise SystemExit(f"{path}: not JSON lines ({exc})") from None
-    bad = [i for i, r in enumerate(records) if not isinstance(r, dict) or not {"seed", *OUTCOMES} <= set(r)]
+        records = read_episode_records(folder, name)
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
+    bad = [i for i, r in enumerate(records) if not {"seed", *OUTCOMES} <= set(r)]
     if not records or bad:
-        raise SystemExit(f"{path}: expected one record per line with 'seed' and {OUTCOMES}; bad lines {bad[:5]}")
+        raise SystemExit(f"{folder / name}: expected records with 'seed' and {OUTCOMES}; bad records {bad[:5]}")
     return records
 
 
@@ -56,7 +54,7 @@ def table(task: str, entries: list[str], results: pathlib.Path) -> str:
     label = dict(zip(entries, names if len(set(names)) == len(names) else entries))
     sources = {}
     for entry in entries:
-        sources.setdefault(str(records_path(results, task, entry).parent), []).append(label[entry])
+        sources.setdefault(str(records_folder(results, task, entry)[0]), []).append(label[entry])
     lines = [f"{task}, {n} episodes, paired by episode seed; against {label[entries[0]]}: episodes won only by the "
              "entry / only by it, exact McNemar p. Read from "
              + "; ".join(f"{folder}/ ({', '.join(found)})" for folder, found in sources.items()) + ".", "",

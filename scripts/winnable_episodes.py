@@ -21,14 +21,14 @@ import json
 import pathlib
 
 from softgrasp_gym.io import atomic_write_text
-from softgrasp_gym.leaderboard import git_commit, wilson
+from softgrasp_gym.leaderboard import git_commit, read_episode_records, wilson
 
 
 def load_records(folder: pathlib.Path, entry: str) -> list[dict]:
-    path = folder / f"{entry}.episodes.jsonl"
-    if not path.is_file():
-        raise SystemExit(f"{path} is missing: run the entry with `leaderboard run --episode-records`")
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    try:
+        return read_episode_records(folder, entry)
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
 
 
 def outcome(record: dict) -> str:

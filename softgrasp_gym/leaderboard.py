@@ -357,6 +357,27 @@ def write_results(spec: BenchmarkSpec, policy: str, group: str | None, seeds: li
         shutil.rmtree(parts)
 
 
+def read_episode_records(folder: str | pathlib.Path, entry: str) -> list[dict[str, Any]]:
+    """The records :func:`write_results` wrote to ``<folder>/<entry>.episodes.jsonl`` (a run with
+    ``episode_records``), in seed order; a ``ValueError`` for a missing file or a line that is not
+    a JSON object."""
+    path = pathlib.Path(folder) / f"{entry}.episodes.jsonl"
+    if not path.is_file():
+        raise ValueError(f"{path} is missing: run the entry with `leaderboard run --episode-records`")
+    records = []
+    for number, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path}, line {number}: not JSON ({exc})") from None
+        if not isinstance(record, dict):
+            raise ValueError(f"{path}, line {number}: expected a JSON object, got {record!r}")
+        records.append(record)
+    return records
+
+
 def run_entry(task: str, entry: str, policy: str, *, root: str | pathlib.Path = "leaderboards",
               group: str | None = None, predictor: str | None = None, episodes: int | None = None,
               trust_pickle: bool = False, backend: str = "local", workers: int = 1, address: str | None = None,

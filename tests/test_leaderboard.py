@@ -208,8 +208,16 @@ def test_episode_records_are_written_beside_the_results_on_request(root):
                      "no_reaction", "--episodes", "2", "--episode-records", "--no-progress"]) == 0  # fmt: skip
     folder = root / "results" / TASK
     doc = json.loads((folder / "fixed.json").read_text())
-    records = [json.loads(line) for line in (folder / "fixed.episodes.jsonl").read_text().splitlines()]
+    records = leaderboard.read_episode_records(folder, "fixed")
     assert [r["seed"] for r in records] == doc["seeds"]
     assert doc["metrics"]["success_rate"]["value"] == pytest.approx(np.mean([r["success"] for r in records]))
     leaderboard.run_entry(TASK, "plain", "no_reaction", root=root, episodes=1)
     assert not (folder / "plain.episodes.jsonl").exists()
+    with pytest.raises(ValueError, match="plain.episodes.jsonl is missing"):
+        leaderboard.read_episode_records(folder, "plain")
+    (folder / "bad.episodes.jsonl").write_text('{"seed": 1}\n[1, 2]\n')
+    with pytest.raises(ValueError, match=r"bad.episodes.jsonl, line 2: expected a JSON object"):
+        leaderboard.read_episode_records(folder, "bad")
+    (folder / "bad.episodes.jsonl").write_text('{"seed": 1\n')
+    with pytest.raises(ValueError, match=r"bad.episodes.jsonl, line 1: not JSON"):
+        leaderboard.read_episode_records(folder, "bad")
