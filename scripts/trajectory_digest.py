@@ -21,6 +21,17 @@ CASES = (
     ("softgrasp/SlipHold-v0", {}),
     ("softgrasp/SlipHold-v0", {"scenario": "mass"}),
     ("softgrasp/SlipHold-v0", {"hand": "rbo", "imu_layout": "arapi16", "objects": "cylinder_rough"}),
+    ("softgrasp/GraspLift-v1", {"objects": "all", "scenario": ["none", "tether", "mass", "pull", "weak_closure"]}),
+    ("softgrasp/GraspLift-v2", {"objects": "all", "scenario": ["none", "tether", "pull"]}),
+    ("softgrasp/GraspLift-v3", {"objects": "all", "scenario": ["none", "tether", "mass", "pull", "weak_closure"]}),
+    ("softgrasp/GraspLift-v3", {"hand": "rbo", "imu_layout": "arapi16", "objects": "eigen"}),
+    ("softgrasp/SlipHold-v1", {}),
+    ("softgrasp/SlipHold-v2", {}),
+    ("softgrasp/SlipHold-v3", {}),
+    ("softgrasp/SlipHold-v3", {"privileged": True}),
+    ("softgrasp/DualArmRecovery-v1", {}),
+    ("softgrasp/ReactiveAdapt-v1", {}),
+    ("softgrasp/PrimitiveSelect-v1", {}),
 )
 
 
@@ -41,12 +52,12 @@ def digest(env_id: str, options: dict, seed: int, steps: int, extra: dict) -> st
     return h.hexdigest()[:16]
 
 
-def trial_digest(protocol: str, index: int) -> str:
-    """Digest of one scripted dataset trial (the datasets' code path), 4 s of it."""
+def trial_digest(protocol: str, index: int, physics: str) -> str:
+    """Digest of one scripted dataset trial (the datasets' code path) on ``physics``, 4 s of it."""
     from softgrasp_gym.datasets.protocols import trial_spec
     from softgrasp_gym.datasets.trial import run_trial
 
-    record = run_trial(trial_spec(protocol, index, 0, "softhand"), duration=4.0)
+    record = run_trial(trial_spec(protocol, index, 0, "softhand"), duration=4.0, physics=physics)
     h = hashlib.sha256()
     for array in (record.imu, record.closure, record.wrist_pose, record.object_pose, record.y):
         h.update(np.ascontiguousarray(array).tobytes())
@@ -64,9 +75,10 @@ def main() -> None:
         for seed in range(args.seeds):
             print(env_id, options, seed, digest(env_id, options, seed, args.steps, extra), flush=True)
     if args.mount is None:
-        for protocol in ("arapi2020", "averta2021"):
-            for index in range(3):
-                print("trial", protocol, index, trial_digest(protocol, index), flush=True)
+        for physics in ("v1", "v3"):
+            for protocol in ("arapi2020", "averta2021"):
+                for index in range(3):
+                    print("trial", physics, protocol, index, trial_digest(protocol, index, physics), flush=True)
 
 
 if __name__ == "__main__":
