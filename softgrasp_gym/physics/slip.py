@@ -281,6 +281,7 @@ _LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
 _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
 _CROSS = _LEVI_CIVITA.reshape(3, 9).T.copy()  # (a outer b).ravel() @ _CROSS = a x b
 BLOCK = 64  # control periods of excitation drawn at once
+_TANGENT_ROWS = np.array([1, 2])  # a contact's two tangential efc rows, after its normal row
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -294,9 +295,10 @@ class _ModelTables:
 
     model: mujoco.MjModel
     pair_hand_body: list[list[int]]  # [geom1][geom2]: the hand geom's body of a hand-object pair, else -1
-    geom_body: list[int]  # body of each geom
+    geom_body: np.ndarray  # (ngeom,) int: body of each geom
     body_root: np.ndarray  # (nbody,) int
     elliptic: bool
+    frame_rows: bool  # elliptic cones and every hand-object contact 3-D or more: read efc rows
     toeplitz: np.ndarray  # (BLOCK, len(h) - 1 + BLOCK): one block of the FIR as a matrix
 
 
@@ -395,13 +397,19 @@ class SlipVibration:
         pair = np.outer(is_object, is_hand)
         geom_body = m.geom_bodyid.astype(np.int64)
         hand_body = np.where(is_hand, geom_body, -1)
+        elliptic = m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+        # a contact's dimension is one of its two geoms' condim (the higher-priority geom's, or
+        # the larger), so with no explicit pairs, hand and object geoms of condim >= 3 make
+        # every hand-object contact's efc rows its normal and two tangents
+        frame_rows = elliptic and m.npair == 0 and bool((m.geom_condim[is_hand | is_object] >= 3).all())
         # per-contact lookups are Python lists: on a few contacts, faster than numpy indexing
         self._tables = _ModelTables(
             model=m,
             pair_hand_body=np.where(pair | pair.T, np.maximum(hand_body[:, None], hand_body[None, :]), -1).tolist(),
-            geom_body=geom_body.tolist(),
+            geom_body=geom_body,
             body_root=m.body_rootid.astype(np.int64),
-            elliptic=m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC,
+            elliptic=elliptic,
+            frame_rows=frame_rows,
             toeplitz=toeplitz,
         )
         roughness = np.zeros(m.ngeom)  # of each object's geoms, 0 elsewhere
@@ -444,20 +452,20 @@ class SlipVibration:
         con = d.contact
         ids = np.array(contact_ids)
         point = con.pos[ids]
-        bodies = np.array([(t.geom_body[a], t.geom_body[b]) for a, b in zip(geom1, geom2)])  # (n, 2): of geom1, geom2
-        dim = con.dim.tolist()
-        if t.elliptic and all(dim[i] >= 3 for i in contact_ids):
+        bodies = t.geom_body[con.geom[ids]]  # (n, 2): of geom1, geom2
+        if t.frame_rows or (t.elliptic and con.dim[ids].min() >= 3):
             # elliptic cones: efc rows are the contact frame's components. efc_force[row] is
             # the normal force (what mj_contactForce returns); efc_vel = J qvel of the same
             # forward pass, rows 1, 2 the tangential velocity of geom2's body relative to
             # geom1's at the contact point, in (t1, t2)
-            fn = d.efc_force[np.array(rows)]
-            vt = d.efc_vel[np.array([(row + 1, row + 2) for row in rows])]
+            normal_rows = np.array(rows)
+            fn = d.efc_force[normal_rows]
+            vt = d.efc_vel[normal_rows[:, None] + _TANGENT_ROWS]
         else:
             fn, vt = self._decode(sim, ids, con.frame[ids].reshape(-1, 3, 3), point, bodies)
         fn = np.maximum(fn, 0.0)
         speed = np.hypot(vt[:, 0], vt[:, 1])
-        self._slip_speed = float(speed.max())
+        self._slip_speed = max(speed.tolist())
         self._points, self._bodies, self._normal, self._speeds, self._ids = point, bodies, fn, speed, ids
         if self._slip_speed <= spec.stick_speed:  # everything sticks: no force at all
             self._excitation = 0.0
