@@ -4,7 +4,7 @@ Reads the per-episode records that ``scripts/trigger_lead.py`` wrote for the nom
 episodes of a leaderboard spec (the disturbance start, the labelled slip onset and the drop,
 in s) and prints, per scenario and over all dropped episodes, the median time from the
 disturbance start to the drop and from the slip onset to the drop, with seeded bootstrap
-95 % intervals. A drop without a labelled drop time (the object left behind at the end)
+95 % intervals, and the 10th percentile (the fastest tenth of the drops). A drop without a labelled drop time (the object left behind at the end)
 counts at the episode's end. These are the times a squeeze has to arrive in: a reaction
 lags the disturbance start by its delay plus the grip's slew.
 
@@ -28,7 +28,7 @@ def _cell(values: list[float]) -> str:
     if not values:
         return "–"
     lo, hi = bootstrap_median(np.asarray(values))
-    return f"{np.median(values):.2f} [{lo:.2f}, {hi:.2f}] (n {len(values)})"
+    return f"{np.median(values):.2f} [{lo:.2f}, {hi:.2f}], p10 {np.percentile(values, 10):.2f} (n {len(values)})"
 
 
 def rows(path: pathlib.Path) -> list[str]:
@@ -55,7 +55,7 @@ def main() -> None:
     parser.add_argument("files", nargs="+", type=pathlib.Path, help="trigger-lead JSON files")
     parser.add_argument("--out", type=pathlib.Path, default=None, help="also write the table here")
     args = parser.parse_args()
-    lines = ["| task | scenario | disturbance start -> drop, median s [95 %] | slip onset -> drop, median s [95 %] |",
+    lines = ["| task | scenario | disturbance start -> drop, median s [95 %], p10 | slip onset -> drop, median s [95 %], p10 |",
              "|---|---|---|---|"]
     for path in args.files:
         lines += rows(path)
