@@ -9,9 +9,12 @@ pads, Coulomb friction; v2: the compliant pads and velocity-strengthening fricti
 SlipHold-v3) and each sag duration in ``--sag-ramps`` (``weak_ramp`` of the scenario spec,
 s; the task's own is 0.5-2 s, the papers' 3-6 s). Everything else is the task's (loads and
 pulls ramped over 0.5 s). Success rates come with Wilson 95 % intervals and by scenario.
+``--policies`` plays other leaderboard baselines instead (e.g. ``predictor_trigger`` with
+``--predictor``, ``fragile_flag``).
 
     python scripts/reaction_timing.py [--episodes 60] [--physics v0,v2] [--sag-ramps 0.5:2.0,0.3:0.6,0.15:0.3]
-                                      [--workers 2] [--out docs/leaderboard/reaction-timing.json]
+                                      [--policies P,...] [--predictor NAME] [--workers 2]
+                                      [--out docs/leaderboard/reaction-timing.json]
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from tqdm import tqdm
 
-from softgrasp_gym.agents.evaluation import evaluate
+from softgrasp_gym.agents.evaluation import BASELINES, evaluate
 from softgrasp_gym.leaderboard import git_commit, wilson
 from softgrasp_gym.physics.versions import PHYSICS
 from softgrasp_gym.tasks.slip_hold_v2 import V2_SCENARIO_SPEC
@@ -33,7 +36,8 @@ from softgrasp_gym.tasks.slip_hold_v2 import V2_SCENARIO_SPEC
 ENV_ID = "softgrasp/SlipHold-v2"
 POLICIES = ("privileged_disturbance", "privileged_disturbance_late", "privileged_slip_onset", "no_reaction")
 LABELS = {"privileged_disturbance": "at the disturbance start", "privileged_disturbance_late": "0.5 s later",
-          "privileged_slip_onset": "at the slip onset", "no_reaction": "NoReaction"}
+          "privileged_slip_onset": "at the slip onset", "no_reaction": "NoReaction",
+          "predictor_trigger": "PredictorTrigger", "fragile_flag": "fragile-flag rule", "max_grip": "MaxGrip"}
 
 
 def sag_ramp(text: str) -> tuple[float, float]:
@@ -47,17 +51,19 @@ def sag_ramp(text: str) -> tuple[float, float]:
     return lo, hi
 
 
-def run(job: tuple[str, tuple[float, float], str, int, int]) -> dict:
-    physics, ramp, policy, episodes, seed = job
+def run(job: tuple[str, tuple[float, float], str, int, int, str | None]) -> dict:
+    physics, ramp, policy, episodes, seed, predictor = job
     spec = dataclasses.replace(V2_SCENARIO_SPEC, weak_ramp=ramp)
-    result = evaluate(policy, ENV_ID, episodes, seed, {"physics": physics, "scenario_spec": spec})
+    result = evaluate(policy, ENV_ID, episodes, seed, {"physics": physics, "scenario_spec": spec},
+                      predictor if policy == "predictor_trigger" else None)
     records = result["records"]
     wins = sum(r["success"] for r in records)
     by_scenario = collections.defaultdict(lambda: [0, 0])
     for r in records:
         by_scenario[r["scenario"]][0] += int(r["success"])
         by_scenario[r["scenario"]][1] += 1
-    return {"physics": physics, "sag_ramp": list(ramp), "policy": policy, "episodes": len(records),
+    return {"physics": physics, "sag_ramp": list(ramp), "policy": policy,
+            "predictor": predictor if policy == "predictor_trigger" else None, "episodes": len(records),
             "success_rate": wins / len(records), "ci95": list(wilson(wins, len(records))),
             "drop_rate": result["metrics"]["drop_rate"], "crush_rate": result["metrics"]["crush_rate"],
             "by_scenario": {name: f"{k}/{n}" for name, (k, n) in sorted(by_scenario.items())}}
@@ -69,7 +75,8 @@ def table(rows: list[dict]) -> str:
     for r in rows:
         lo, hi = r["ci95"]
         scenarios = ", ".join(f"{k} {v}" for k, v in r["by_scenario"].items())
-        lines.append(f"| {r['physics']} | {r['sag_ramp'][0]}-{r['sag_ramp'][1]} | {LABELS[r['policy']]} | "
+        name = LABELS.get(r["policy"], r["policy"]) + (f" ({r['predictor']})" if r.get("predictor") else "")
+        lines.append(f"| {r['physics']} | {r['sag_ramp'][0]}-{r['sag_ramp'][1]} | {name} | "
                      f"{r['success_rate']:.3f} [{lo:.3f}, {hi:.3f}] | {r['drop_rate']:.3f} | {r['crush_rate']:.3f} | "
                      f"{scenarios} |")
     return "\n".join(lines)
@@ -81,6 +88,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=31337, help="root of the development episode seeds")
     parser.add_argument("--physics", default="v0,v2", help="comma-separated physics versions")
     parser.add_argument("--sag-ramps", default="0.5:2.0,0.3:0.6,0.15:0.3", help="comma-separated LO:HI sag durations (s)")
+    parser.add_argument("--policies", default=",".join(POLICIES), help="comma-separated leaderboard baselines")
+    parser.add_argument("--predictor", default=None, help="predictor_trigger's predictor (name or directory)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("docs/leaderboard/reaction-timing.json"))
     args = parser.parse_args()
@@ -90,11 +99,16 @@ def main() -> None:
         parser.error(f"--physics: unknown versions {unknown}; expected from {sorted(PHYSICS)}")
     if args.episodes < 1 or args.workers < 1:
         parser.error(f"--episodes and --workers must be >= 1, got {args.episodes} and {args.workers}")
+    policies = args.policies.split(",")
+    unknown = sorted(set(policies) - set(BASELINES))
+    if unknown:
+        parser.error(f"--policies: unknown baselines {unknown}; expected from {list(BASELINES)}")
     try:
         ramps = [sag_ramp(text) for text in args.sag_ramps.split(",")]
     except argparse.ArgumentTypeError as error:
         parser.error(f"--sag-ramps: {error}")
-    jobs = [(p, ramp, policy, args.episodes, args.seed) for p in physics for ramp in ramps for policy in POLICIES]
+    jobs = [(p, ramp, policy, args.episodes, args.seed, args.predictor)
+            for p in physics for ramp in ramps for policy in policies]
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(tqdm(pool.map(run, jobs), total=len(jobs), desc="configurations"))
     out = {"env_id": ENV_ID, "seed": args.seed, "episodes": args.episodes, "commit": git_commit(), "rows": rows}
