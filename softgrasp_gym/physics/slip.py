@@ -402,7 +402,7 @@ class SlipVibration:
         # the larger), so with no explicit pairs, hand and object geoms of condim >= 3 make
         # every hand-object contact's efc rows its normal and two tangents
         frame_rows = elliptic and m.npair == 0 and bool((m.geom_condim[is_hand | is_object] >= 3).all())
-        # per-contact lookups are Python lists: on a few contacts, faster than numpy indexing
+        # the per-contact pair lookup is a Python list (on a few contacts, faster than numpy indexing)
         self._tables = _ModelTables(
             model=m,
             pair_hand_body=np.where(pair | pair.T, np.maximum(hand_body[:, None], hand_body[None, :]), -1).tolist(),
