@@ -132,6 +132,16 @@ def registry_cases() -> Iterator[tuple[str, dict[str, Any]]]:
     return _cases(task_ids())
 
 
+def scene_cases() -> Iterator[tuple[str, dict[str, Any]]]:
+    """The cover of :func:`registry_cases` for the checkers and rendering: every task x hand x
+    mount in the hand's first IMU layout (the ids of :data:`PHYSICS_ONLY_VERSIONS`: their one
+    case). Another layout of a hand reads other sites of the same scene: it changes the IMU
+    count, which the observation tests check on every case."""
+    for env_id, options in registry_cases():
+        if env_id in PHYSICS_ONLY_VERSIONS or options["imu_layout"] == hand_layouts(options["hand"])[0]:
+            yield env_id, options
+
+
 #: the hand that :func:`behaviour_cases` mounts on every arm (the papers' hand)
 ARM_CASE_HAND = "softhand"
 

@@ -1,11 +1,14 @@
 """Env contract tests, run over the whole registry (every task x hand x IMU layout x mount).
 
-Parameterised by :func:`softgrasp_gym.testing.registry_cases` (``@cases``: checkers, spaces,
-default observations, rendering) and, for the costly behaviour checks (determinism, clones, bad
-and clipped actions, divergence, reward sums, vector envs, privileged observations), by its smaller cover
+Parameterised by :func:`softgrasp_gym.testing.registry_cases` (``@cases``: spaces, default
+observations, invalid options), by its cover :func:`softgrasp_gym.testing.scene_cases`
+(``@scenes``: every hand's first IMU layout; the env checkers, rendering) and, for the costly
+behaviour checks (determinism, clones, bad and clipped actions, divergence, reward sums,
+Gymnasium's sync vector env, privileged observations), by its smaller cover
 :func:`softgrasp_gym.testing.behaviour_cases` (``@behaviour``: every hand on the floating
 wrist, the SoftHand on every arm), so a task or hand registered later is covered without
-touching this file.
+touching this file. Sub-process vector envs (Gymnasium's async, SB3's ``SubprocVecEnv``) are
+checked against in-process ones per task code in ``tests/test_vector_envs.py``.
 """
 
 from __future__ import annotations
@@ -41,11 +44,14 @@ from softgrasp_gym.testing import (  # noqa: E402
     mounts,
     registry_cases,
     rollout,
+    scene_cases,
 )
 
 CASES = list(registry_cases())
 IDS = [case_id(*case) for case in CASES]
 cases = pytest.mark.parametrize(("env_id", "options"), CASES, ids=IDS)
+SCENE_CASES = list(scene_cases())
+scenes = pytest.mark.parametrize(("env_id", "options"), SCENE_CASES, ids=[case_id(*case) for case in SCENE_CASES])
 BEHAVIOUR_CASES = list(behaviour_cases())
 behaviour = pytest.mark.parametrize(("env_id", "options"), BEHAVIOUR_CASES,
                                     ids=[case_id(*case) for case in BEHAVIOUR_CASES])
@@ -79,6 +85,13 @@ def test_behaviour_cases_cover_every_task_hand_and_mount():
     assert {(e, o["hand"]) for e, o in BEHAVIOUR_CASES} == {(e, o["hand"]) for e, o in CASES}
     assert {(e, o["mount"]) for e, o in BEHAVIOUR_CASES} == {(e, o["mount"]) for e, o in CASES}
     assert len(BEHAVIOUR_CASES) < len(CASES)
+
+
+def test_scene_cases_cover_every_task_hand_and_mount():
+    def pairs(cases, key):
+        return {(e, o["hand"], o[key]) for e, o in cases}
+    assert pairs(SCENE_CASES, "mount") == pairs(CASES, "mount")
+    assert set(map(str, BEHAVIOUR_CASES)) <= set(map(str, SCENE_CASES)) < set(map(str, CASES))
 
 
 def test_registry_cases_cover_every_task_hand_and_layout():
@@ -117,7 +130,7 @@ def test_every_physics_version_is_checked_on_every_case_through_some_id():
 
 
 # -- checkers ---------------------------------------------------------------------------
-@cases
+@scenes
 def test_env_checkers_pass_without_unexpected_warnings(env_id, options):
     # The allow-list is softgrasp_gym.testing.ALLOWED_WARNINGS; each entry is justified
     # there: Gymnasium's infinite-bound heuristic (IMU readings are unbounded when not
@@ -362,9 +375,8 @@ def test_observations_are_finite_and_in_space(env_id, options, extra):
 
 # -- vector envs ------------------------------------------------------------------------
 @behaviour
-@pytest.mark.parametrize("mode", ["sync", "async"])
-def test_gymnasium_vector_env_steps(env_id, options, mode):
-    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode=mode, **options)
+def test_gymnasium_vector_env_steps(env_id, options):
+    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode="sync", **options)
     try:
         envs.action_space.seed(0)
         obs, _ = envs.reset(seed=0)
@@ -377,29 +389,8 @@ def test_gymnasium_vector_env_steps(env_id, options, mode):
         envs.close()
 
 
-@behaviour
-def test_sb3_subproc_vec_env_steps(env_id, options):
-    pytest.importorskip("stable_baselines3")
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import SubprocVecEnv
-
-    envs = make_vec_env(
-        env_id, n_envs=2, seed=0, env_kwargs=options,
-        vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "fork"},
-    )
-    try:
-        obs = envs.reset()
-        for _ in range(10):
-            actions = np.stack([envs.action_space.sample() for _ in range(2)])
-            obs, reward, _, _ = envs.step(actions)
-            assert reward.shape == (2,) and np.isfinite(reward).all()
-        assert obs["imu"].shape == (2, *envs.observation_space["imu"].shape)
-    finally:
-        envs.close()
-
-
 # -- rendering --------------------------------------------------------------------------
-@cases
+@scenes
 def test_rgb_array_render(env_id, options):
     env = make(env_id, options, render_mode="rgb_array")
     try:

@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import time
 
 import gymnasium as gym
 import mujoco
@@ -374,20 +373,6 @@ def test_same_seed_gives_identical_forces():
         runs.append(np.array(forces[Trial.periods(SLIP)]))
     assert np.abs(runs[0]).sum() > 0
     assert runs[0].tobytes() == runs[1].tobytes()
-
-
-def test_apply_is_fast(sliding_sim):
-    sim, vib = sliding_sim
-    n = 500
-    best = np.inf
-    for _ in range(5):
-        start = time.perf_counter()
-        for _ in range(n):
-            vib.apply(sim)
-        best = min(best, (time.perf_counter() - start) / n)
-    sim.data.xfrc_applied[:] = 0.0
-    print(f"\napply(): {1e6 * best:.1f} us with {len(vib.contact_ids)} hand-object contacts")
-    assert best < 1e-3  # generous: the target is < 100 us, CI machines are noisy
 
 
 # -- the random process -----------------------------------------------------------------

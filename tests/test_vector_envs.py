@@ -1,4 +1,5 @@
-"""Every task under Gymnasium's and SB3's vector envs, and the batched predictor wrappers."""
+"""Every task under Gymnasium's and SB3's vector envs (in-process and in sub-processes), and the
+batched predictor wrappers."""
 
 from __future__ import annotations
 
@@ -16,6 +17,12 @@ from softgrasp_gym.testing import PHYSICS_ONLY_VERSIONS
 N_ENVS = 2
 #: one id per task code: an id of PHYSICS_ONLY_VERSIONS vectorises as its earlier one
 TASK_IDS = [env_id for env_id in task_ids() if env_id not in PHYSICS_ONLY_VERSIONS]
+#: each task code with its default options, and one case whose options (another hand, glove and
+#: mount) the sub-processes must receive
+VEC_CASES = [(env_id, {}) for env_id in TASK_IDS] + [
+    ("softgrasp/SlipHold-v2", {"hand": "rbo", "imu_layout": "arapi16", "mount": "panda"})]
+vec_cases = pytest.mark.parametrize(("env_id", "options"), VEC_CASES,
+                                    ids=[f"{e.split('/')[-1]}-{'-'.join(o.values()) or 'default'}" for e, o in VEC_CASES])
 SEEDS = [3, 4]
 
 
@@ -31,12 +38,12 @@ def _assert_obs_equal(a: dict, b: dict, where: str) -> None:
         np.testing.assert_array_equal(a[key], b[key], err_msg=f"{where}: {key}")
 
 
-@pytest.mark.parametrize("env_id", TASK_IDS)
-def test_make_vec_sync_and_async_equal_single_envs(env_id):
+@vec_cases
+def test_make_vec_sync_and_async_equal_single_envs(env_id, options):
     """Seeded sub-envs of gym.make_vec (both modes) step bit for bit like single envs,
     through a time-limit autoreset (NEXT_STEP)."""
-    singles = [gym.make(env_id, max_episode_steps=4) for _ in range(N_ENVS)]
-    vecs = {mode: gym.make_vec(env_id, N_ENVS, vectorization_mode=mode, max_episode_steps=4)
+    singles = [gym.make(env_id, max_episode_steps=4, **options) for _ in range(N_ENVS)]
+    vecs = {mode: gym.make_vec(env_id, N_ENVS, vectorization_mode=mode, max_episode_steps=4, **options)
             for mode in ("sync", "async")}
     try:
         space = vecs["sync"].single_observation_space
@@ -70,15 +77,15 @@ def test_make_vec_sync_and_async_equal_single_envs(env_id):
             env.close()
 
 
-@pytest.mark.parametrize("env_id", TASK_IDS)
-def test_sb3_subproc_vec_env_equals_dummy_vec_env(env_id):
+@vec_cases
+def test_sb3_subproc_vec_env_equals_dummy_vec_env(env_id, options):
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     # SubprocVecEnv's workers start by forkserver and make the env by id: the "module:" prefix
     # has gym.make import softgrasp_gym (which registers the tasks) in the worker first
-    venvs = [make_vec_env(f"softgrasp_gym:{env_id}", n_envs=N_ENVS, seed=7, vec_env_cls=cls)
+    venvs = [make_vec_env(f"softgrasp_gym:{env_id}", n_envs=N_ENVS, seed=7, vec_env_cls=cls, env_kwargs=options)
              for cls in (DummyVecEnv, SubprocVecEnv)]
     try:
         first = [venv.reset() for venv in venvs]
