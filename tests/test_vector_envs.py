@@ -20,7 +20,7 @@ TASK_IDS = [env_id for env_id in task_ids() if env_id not in PHYSICS_ONLY_VERSIO
 #: each task code with its default options, and one case whose options (another hand, glove and
 #: mount) the sub-processes must receive
 VEC_CASES = [(env_id, {}) for env_id in TASK_IDS] + [
-    ("softgrasp/SlipHold-v2", {"hand": "rbo", "imu_layout": "arapi16", "mount": "panda"})]
+    ("softgrasp/GraspLift-v3", {"hand": "choi4", "imu_layout": "arapi13", "mount": "panda"})]
 vec_cases = pytest.mark.parametrize(("env_id", "options"), VEC_CASES,
                                     ids=[f"{e.split('/')[-1]}-{'-'.join(o.values()) or 'default'}" for e, o in VEC_CASES])
 SEEDS = [3, 4]
