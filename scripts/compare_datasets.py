@@ -15,7 +15,8 @@ import collections
 
 import numpy as np
 
-from softgrasp_gym.datasets.checks import class_mix, onset_to_drop, wilson
+from softgrasp_gym.datasets.checks import class_mix, onset_to_drop
+from softgrasp_gym.intervals import wilson
 from softgrasp_gym.datasets.storage import load_dataset
 
 

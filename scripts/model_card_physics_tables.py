@@ -17,7 +17,7 @@ import argparse
 import json
 import pathlib
 
-from softgrasp_gym.datasets.checks import wilson
+from softgrasp_gym.intervals import wilson
 
 EVAL = pathlib.Path("docs/predictors")
 PAPER = {1: 87.0, 2: 84.0, 3: 76.0}

@@ -19,19 +19,10 @@ from softgrasp_gym.datasets.checks import (
     metadata_key,
     metadata_lookup,
     onset_to_drop,
-    wilson,
 )
 from softgrasp_gym.datasets.storage import load_dataset
 
 DATA = pathlib.Path(__file__).parent / "data"
-
-
-@pytest.mark.parametrize("k, n", [(0, 1), (0, 10), (3, 10), (10, 10), (57, 360), (1, 2)])
-def test_wilson_matches_scipy(k, n):
-    stats = pytest.importorskip("scipy.stats")
-    ci = stats.binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
-    assert wilson(k, n) == pytest.approx((ci.low, ci.high), abs=1e-12)
-    assert all(np.isnan(wilson(0, 0)))
 
 
 def test_bootstrap_median_is_seeded_and_brackets_the_median():

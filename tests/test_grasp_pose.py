@@ -11,7 +11,7 @@ import pytest
 import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.grasp_pose import dataset, poses
 from softgrasp_gym.grasp_pose.baselines import TOP_CLOSING, pca_scores, rand_scores
-from softgrasp_gym.grasp_pose.evaluate import accuracy, add_noise, occlude, wilson
+from softgrasp_gym.grasp_pose.evaluate import accuracy, add_noise, occlude
 from softgrasp_gym.grasp_pose.wrappers import DepthObservation, GraspPoseBandit, MultiDiscreteGraspPose
 from softgrasp_gym.sensors.depth import VOXEL_SIZE, VoxelGrid
 
@@ -296,9 +296,3 @@ def test_perturbations():
     with pytest.raises(ValueError, match="planes"):
         occlude(grid, -1, np.random.default_rng(0))
 
-
-def test_wilson_matches_scipy():
-    stats = pytest.importorskip("scipy.stats")
-    for k, n in ((0, 10), (10, 10), (3, 17), (87, 100)):
-        ci = stats.binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
-        np.testing.assert_allclose(wilson(k, n), (ci.low, ci.high), atol=1e-12)

@@ -23,21 +23,10 @@ import math
 import numpy as np
 
 from softgrasp_gym.datasets.storage import Dataset
+from softgrasp_gym.intervals import wilson
 
-Z95 = 1.959963984540054  # two-sided 95 % normal quantile
 MASS_BIN = 0.1  # kg: width of the lookup's mass bins
 BOOTSTRAP_RESAMPLES = 10_000
-
-
-def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (``scipy.stats.binomtest``'s
-    ``proportion_ci(method="wilson")``, in closed form); ``(nan, nan)`` for ``n = 0``."""
-    if n == 0:
-        return math.nan, math.nan
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def bootstrap_median(values: np.ndarray, seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES) -> tuple[float, float]:

@@ -28,6 +28,7 @@ import numpy as np
 
 from softgrasp_gym.grasp_pose import poses
 from softgrasp_gym.grasp_pose.dataset import Samples, instance_seed, hand_layout, split_objects
+from softgrasp_gym.intervals import wilson
 
 #: Choi et al. 2018, Table (test grids of 10 unseen objects): (direction, wrist) accuracy.
 PAPER = {
@@ -40,16 +41,6 @@ PAPER = {
 PAPER_SUCCESS = {"3D CNN": 0.87, "RAND": 0.15}
 NOISE_LEVELS = (0.0, 0.002, 0.005, 0.01, 0.02, 0.05)
 OCCLUSION_LEVELS = (0, 1, 2, 3, 4, 6, 8)
-
-
-def wilson(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """95 % Wilson score interval of a binomial proportion (``(nan, nan)`` for n = 0)."""
-    if n == 0:
-        return math.nan, math.nan
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return max(0.0, min(p, centre - half)), min(1.0, max(p, centre + half))  # p inside despite rounding
 
 
 def rate(successes: int, n: int) -> dict:
