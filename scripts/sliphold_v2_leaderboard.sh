@@ -28,7 +28,7 @@
 #              (softhand-averta17-v3-gru1; group ppo-tuned+predictor-v3), tuned-predictor-v3-curves its curves,
 #              tuned-predictor-v3-reaction its seeds' grip reaction (as reaction)
 #   sac        SAC (agents/hyperparams/sac.yml: the tuned PPO's reward and budget, 100 000 steps), 5 seeds
-#              (group sac); sac-curves its learning curves
+#              (group sac); sac-curves its learning curves; sac-reaction its seeds' grip reaction (as reaction)
 #   recurrent  RecurrentPPO (agents/hyperparams/recurrent_ppo.yml: the tuned PPO with an LSTM, observing
 #              the latest IMU sample instead of the last 5), 5 seeds (group recurrent-ppo);
 #              recurrent-curves its learning curves; recurrent-reaction its seeds' grip before and
@@ -105,6 +105,9 @@ stage() {
         --episodes 30 --seed 4242 --env "softgrasp/$TASK" --out docs/leaderboard/$TASK-reaction-predictor-v3.json ;;
     sac) EVAL_EPISODES=20 ALGO=sac train_and_enter sac sac ;;
     sac-curves) plot_curves docs/leaderboard/$TASK-learning-sac.png sac ;;
+    sac-reaction)
+      timed python scripts/grip_reaction.py --policies privileged_disturbance "${SEEDS[@]/#/$RUNS/safe/sac-seed}" \
+        --episodes 30 --seed 4242 --env "softgrasp/$TASK" --out docs/leaderboard/$TASK-reaction-sac.json ;;
     recurrent) EVAL_EPISODES=20 ALGO=recurrent_ppo train_and_enter recurrent-ppo recurrent-ppo ;;
     recurrent-curves) plot_curves docs/leaderboard/$TASK-learning-recurrent.png recurrent-ppo ;;
     recurrent-reaction)
