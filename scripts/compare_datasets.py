@@ -16,8 +16,8 @@ import collections
 import numpy as np
 
 from softgrasp_gym.datasets.checks import class_mix, onset_to_drop
-from softgrasp_gym.intervals import wilson
 from softgrasp_gym.datasets.storage import load_dataset
+from softgrasp_gym.intervals import wilson
 
 
 def _dropped(meta: dict) -> bool:

@@ -53,17 +53,16 @@ def sag_ramp(text: str) -> tuple[float, float]:
 
 def run(job: tuple[str, tuple[float, float], str, int, int, str | None]) -> dict:
     physics, ramp, policy, episodes, seed, predictor = job
+    predictor = predictor if policy == "predictor_trigger" else None  # the other baselines take none
     spec = dataclasses.replace(V2_SCENARIO_SPEC, weak_ramp=ramp)
-    result = evaluate(policy, ENV_ID, episodes, seed, {"physics": physics, "scenario_spec": spec},
-                      predictor if policy == "predictor_trigger" else None)
+    result = evaluate(policy, ENV_ID, episodes, seed, {"physics": physics, "scenario_spec": spec}, predictor)
     records = result["records"]
     wins = sum(r["success"] for r in records)
     by_scenario = collections.defaultdict(lambda: [0, 0])
     for r in records:
         by_scenario[r["scenario"]][0] += int(r["success"])
         by_scenario[r["scenario"]][1] += 1
-    return {"physics": physics, "sag_ramp": list(ramp), "policy": policy,
-            "predictor": predictor if policy == "predictor_trigger" else None, "episodes": len(records),
+    return {"physics": physics, "sag_ramp": list(ramp), "policy": policy, "predictor": predictor, "episodes": len(records),
             "success_rate": wins / len(records), "ci95": list(wilson(wins, len(records))),
             "drop_rate": result["metrics"]["drop_rate"], "crush_rate": result["metrics"]["crush_rate"],
             "by_scenario": {name: f"{k}/{n}" for name, (k, n) in sorted(by_scenario.items())}}
@@ -103,6 +102,8 @@ def main() -> None:
     unknown = sorted(set(policies) - set(BASELINES))
     if unknown:
         parser.error(f"--policies: unknown baselines {unknown}; expected from {list(BASELINES)}")
+    if args.predictor is not None and "predictor_trigger" not in policies:
+        parser.error(f"--predictor {args.predictor!r} is read only by predictor_trigger, which --policies {args.policies!r} lacks")
     try:
         ramps = [sag_ramp(text) for text in args.sag_ramps.split(",")]
     except argparse.ArgumentTypeError as error:

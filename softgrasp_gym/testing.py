@@ -152,10 +152,8 @@ def behaviour_cases() -> Iterator[tuple[str, dict[str, Any]]]:
     the floating wrist, and every task x arm with the SoftHand (the ids of
     :data:`PHYSICS_ONLY_VERSIONS`: their one case). The other layouts change only which sites
     the glove reads (the checkers and observation tests still run every case)."""
-    for env_id, options in registry_cases():
-        first_layout = options["imu_layout"] == hand_layouts(options["hand"])[0]
-        if env_id in PHYSICS_ONLY_VERSIONS or (
-                first_layout and (options["mount"] == "floating" or options["hand"] == ARM_CASE_HAND)):
+    for env_id, options in scene_cases():
+        if env_id in PHYSICS_ONLY_VERSIONS or options["mount"] == "floating" or options["hand"] == ARM_CASE_HAND:
             yield env_id, options
 
 

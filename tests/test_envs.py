@@ -1,7 +1,7 @@
 """Env contract tests, run over the whole registry (every task x hand x IMU layout x mount).
 
-Parameterised by :func:`softgrasp_gym.testing.registry_cases` (``@cases``: spaces, default
-observations, invalid options), by its cover :func:`softgrasp_gym.testing.scene_cases`
+Parameterised by :func:`softgrasp_gym.testing.registry_cases` (the default observations and
+their spaces), by its cover :func:`softgrasp_gym.testing.scene_cases`
 (``@scenes``: every hand's first IMU layout; the env checkers, rendering) and, for the costly
 behaviour checks (determinism, clones, bad and clipped actions, divergence, reward sums,
 Gymnasium's sync vector env, privileged observations), by its smaller cover
@@ -48,8 +48,6 @@ from softgrasp_gym.testing import (  # noqa: E402
 )
 
 CASES = list(registry_cases())
-IDS = [case_id(*case) for case in CASES]
-cases = pytest.mark.parametrize(("env_id", "options"), CASES, ids=IDS)
 SCENE_CASES = list(scene_cases())
 scenes = pytest.mark.parametrize(("env_id", "options"), SCENE_CASES, ids=[case_id(*case) for case in SCENE_CASES])
 BEHAVIOUR_CASES = list(behaviour_cases())
@@ -88,10 +86,10 @@ def test_behaviour_cases_cover_every_task_hand_and_mount():
 
 
 def test_scene_cases_cover_every_task_hand_and_mount():
-    def pairs(cases, key):
-        return {(e, o["hand"], o[key]) for e, o in cases}
-    assert pairs(SCENE_CASES, "mount") == pairs(CASES, "mount")
-    assert set(map(str, BEHAVIOUR_CASES)) <= set(map(str, SCENE_CASES)) < set(map(str, CASES))
+    assert {(e, o["hand"], o["mount"]) for e, o in SCENE_CASES} == {(e, o["hand"], o["mount"]) for e, o in CASES}
+    ids = {name: {case_id(*case) for case in cases}
+           for name, cases in {"behaviour": BEHAVIOUR_CASES, "scene": SCENE_CASES, "registry": CASES}.items()}
+    assert ids["behaviour"] <= ids["scene"] < ids["registry"]
 
 
 def test_registry_cases_cover_every_task_hand_and_layout():

@@ -12,7 +12,7 @@ from gymnasium.vector import AutoresetMode
 
 import softgrasp_gym  # noqa: F401  (registers the tasks)
 from softgrasp_gym.envs import task_ids
-from softgrasp_gym.testing import PHYSICS_ONLY_VERSIONS
+from softgrasp_gym.testing import PHYSICS_ONLY_VERSIONS, case_id
 
 N_ENVS = 2
 #: one id per task code: an id of PHYSICS_ONLY_VERSIONS vectorises as its earlier one
@@ -21,8 +21,7 @@ TASK_IDS = [env_id for env_id in task_ids() if env_id not in PHYSICS_ONLY_VERSIO
 #: mount) the sub-processes must receive
 VEC_CASES = [(env_id, {}) for env_id in TASK_IDS] + [
     ("softgrasp/GraspLift-v3", {"hand": "choi4", "imu_layout": "arapi13", "mount": "panda"})]
-vec_cases = pytest.mark.parametrize(("env_id", "options"), VEC_CASES,
-                                    ids=[f"{e.split('/')[-1]}-{'-'.join(o.values()) or 'default'}" for e, o in VEC_CASES])
+vec_cases = pytest.mark.parametrize(("env_id", "options"), VEC_CASES, ids=[case_id(*case) for case in VEC_CASES])
 SEEDS = [3, 4]
 
 
