@@ -111,7 +111,7 @@ class _PrivilegedReaction:
         missing = [key for key in PRIVILEGED_KEYS if key not in obs]
         if missing:
             raise ValueError(f"{type(self).__name__} reads the privileged observation {missing}: "
-                             "make the env with privileged=True (SlipHold-v2, -v3)")
+                             "make the env with privileged=True (SlipHold-v2 to -v4)")
         n = _n_envs(obs)
         if self._on.shape != (n,):
             self._on = np.zeros(n, dtype=bool)

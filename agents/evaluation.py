@@ -167,7 +167,7 @@ def load_policy(spec: str, env_id: str, env_options: dict[str, Any], seed: int =
             missing = [k for k in baselines.PRIVILEGED_KEYS if privileged and k not in probe.observation_space.spaces]
             if missing:
                 raise ValueError(f"{spec} reacts to the privileged observation {missing}, which {env_id} does not "
-                                 "have (SlipHold-v2 and -v3 do)")
+                                 "have (SlipHold-v2 to -v4 do)")
             return _baseline(spec, probe, seed, predictor)
         finally:
             probe.close()

@@ -1,4 +1,4 @@
-"""Does a SlipHold-v2 (or -v3) policy react to the disturbance, or hold a grip it picks at the hand-over?
+"""Does a SlipHold-v2 (or -v3, -v4) policy react to the disturbance, or hold a grip it picks at the hand-over?
 
 Plays each ``--policies`` entry (a safe policy directory or a baseline name) on ``--episodes``
 development episodes (root ``--seed``, never the leaderboard spec's) and compares, per
@@ -27,7 +27,7 @@ import softgrasp_gym  # noqa: F401
 from softgrasp_gym.agents.evaluation import episode_seeds, load_policy
 from softgrasp_gym.tasks.slip_hold_v2 import disturbance_start
 
-ENV_IDS = ("softgrasp/SlipHold-v2", "softgrasp/SlipHold-v3")  # the tasks with a disturbance clock
+ENV_IDS = ("softgrasp/SlipHold-v2", "softgrasp/SlipHold-v3", "softgrasp/SlipHold-v4")  # the tasks with a disturbance clock
 BEFORE = (-1.0, 0.0)  # s around the disturbance start
 AFTER = (0.3, 1.3)
 

@@ -8,7 +8,9 @@
 #
 # TASK=SlipHold-v3 runs the same stages on SlipHold-v3 (the same task on physics v2: spec
 # leaderboards/specs/SlipHold-v3.yml), with the v2 GRU (softhand-averta17-v2-gru1) wherever
-# SlipHold-v2's stages use the v1 one; its runs go to out/v3-runs/.
+# SlipHold-v2's stages use the v1 one; its runs go to out/v3-runs/. TASK=SlipHold-v4 (SlipHold-v3 with
+# disturbances some grip holds through, spec leaderboards/specs/SlipHold-v4.yml) uses the same GRU; its
+# runs go to out/v4-runs/.
 #
 #   baselines  the fixed grips, the fragile-flag rule and the three privileged reactions, with
 #              their episode records
@@ -24,7 +26,7 @@
 #              100 000 steps, 5 seeds (group ppo-tuned); tuned-predictor the same observing the
 #              v1 GRU, tuned-shaped the same trained on its FailurePredictorReward shaping;
 #              tuned-curves the learning curves of those trained (20 episodes per evaluation);
-#              on SlipHold-v3 tuned-predictor-v3 the tuned learner observing the v3 GRU
+#              on SlipHold-v3 and -v4 tuned-predictor-v3 the tuned learner observing the v3 GRU
 #              (softhand-averta17-v3-gru1; group ppo-tuned+predictor-v3), tuned-predictor-v3-curves its curves,
 #              tuned-predictor-v3-reaction its seeds' grip reaction (as reaction)
 #   sac        SAC (agents/hyperparams/sac.yml: the tuned PPO's reward and budget, 100 000 steps), 5 seeds
@@ -51,7 +53,9 @@ case $TASK in  # each task's GRU: trained on the physics its env runs
                V3_PREDICTOR= ;;
   SlipHold-v3) PREDICTOR=softhand-averta17-v2-gru1 TRIGGER_ENTRY=predictor_trigger_v2 SELECTION=docs/leaderboard/SlipHold-v3-selection
                V3_PREDICTOR=softhand-averta17-v3-gru1 ;;  # trained on physics v3's files (v2's model, solved faster)
-  *) echo "unknown TASK $TASK; expected SlipHold-v2 or SlipHold-v3" >&2; exit 2 ;;
+  SlipHold-v4) PREDICTOR=softhand-averta17-v2-gru1 TRIGGER_ENTRY=predictor_trigger_v2 SELECTION=docs/leaderboard/SlipHold-v4-selection
+               V3_PREDICTOR=softhand-averta17-v3-gru1 ;;
+  *) echo "unknown TASK $TASK; expected SlipHold-v2, SlipHold-v3 or SlipHold-v4" >&2; exit 2 ;;
 esac
 LOG=leaderboards/results/$TASK/COMMAND
 source scripts/provenance.sh
@@ -96,7 +100,7 @@ stage() {
                     --predictor-reward "$PREDICTOR" ;;
     tuned-curves) plot_curves docs/leaderboard/$TASK-learning-tuned.png "${TUNED_NAMES[@]}" ;;
     tuned-predictor-v3)  # the tuned learner observing the v3 GRU, the best trigger of SlipHold-v3 (README)
-      [ -n "$V3_PREDICTOR" ] || { echo "tuned-predictor-v3 is a SlipHold-v3 stage" >&2; exit 2; }
+      [ -n "$V3_PREDICTOR" ] || { echo "tuned-predictor-v3 is a SlipHold-v3 and SlipHold-v4 stage" >&2; exit 2; }
       EVAL_EPISODES=20 train_and_enter ppo-tuned-predictor-v3 ppo-tuned+predictor-v3 "${TUNED[@]}" \
         --predictor-observation "$V3_PREDICTOR" ;;
     tuned-predictor-v3-curves) plot_curves docs/leaderboard/$TASK-learning-tuned-predictor-v3.png ppo-tuned-predictor-v3 ;;

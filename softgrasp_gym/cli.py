@@ -63,7 +63,7 @@ def _add_agent_parsers(sub) -> None:
     train.add_argument("--resume", action="store_true", help="with --seeds: keep finished seeds, restart the others")
     evaluate = sub.add_parser("evaluate", help="success, drop and crush rates, mean effort, episodes/s of a policy")
     evaluate.add_argument("--policy", required=True,
-                          help=" | ".join(BASELINES) + " (the privileged_* ones: SlipHold-v2 and -v3 only) | "
+                          help=" | ".join(BASELINES) + " (the privileged_* ones: SlipHold-v2 to -v4 only) | "
                                + " | ".join(POLICY_FORMS) + " | a safe "
                                "policy DIR (softgrasp export-policy) | PATH.zip (with --trust-pickle)")
     evaluate.add_argument("--trust-pickle", action="store_true",

@@ -101,7 +101,7 @@ PAPER_CASE = {"hand": "softhand", "imu_layout": "averta17", "mount": "panda"}
 #: The registry-wide checks cover them on :data:`PAPER_CASE` only: every other hand, layout and
 #: mount runs the same task code through the earlier id, and each physics version through the
 #: ids pinned to it that are checked on every case (v0: GraspLift-v0 and five more; v1: SlipHold-v2,
-#: DualArmRecovery-v0; v2: GraspLift-v2; v3: GraspLift-v3; ``tests/test_envs.py`` checks that each
+#: DualArmRecovery-v0; v2: GraspLift-v2, SlipHold-v4; v3: GraspLift-v3; ``tests/test_envs.py`` checks that each
 #: version has one).
 PHYSICS_ONLY_VERSIONS = {"softgrasp/GraspLift-v1": "softgrasp/GraspLift-v0",
                          "softgrasp/SlipHold-v1": "softgrasp/SlipHold-v0",

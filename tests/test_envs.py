@@ -124,7 +124,7 @@ def test_every_physics_version_is_checked_on_every_case_through_some_id():
             full_cover.setdefault(gym.spec(env_id).kwargs.get("physics", "v0"), []).append(env_id)
     assert set(full_cover) == set(PHYSICS)
     assert {"softgrasp/SlipHold-v2", "softgrasp/DualArmRecovery-v0"} <= set(full_cover["v1"])
-    assert full_cover["v2"] == ["softgrasp/GraspLift-v2"]
+    assert full_cover["v2"] == ["softgrasp/GraspLift-v2", "softgrasp/SlipHold-v4"]
 
 
 # -- checkers ---------------------------------------------------------------------------
@@ -356,7 +356,8 @@ def test_observations_are_finite_and_in_space(env_id, options, extra):
     layout = options["imu_layout"]
     n_imu = LAYOUTS[layout]
     window = extra.get("imu_window", env.unwrapped.options.imu_window)  # the task's default, or the option
-    assert window == extra.get("imu_window", 70 if env_id in ("softgrasp/SlipHold-v2", "softgrasp/SlipHold-v3") else 35)
+    one_second = env_id in ("softgrasp/SlipHold-v2", "softgrasp/SlipHold-v3", "softgrasp/SlipHold-v4")
+    assert window == extra.get("imu_window", 70 if one_second else 35)
     if layout in SIGNALS:
         assert n_imu * 6 == SIGNALS[layout]
     assert space["imu"].shape == (window, n_imu, 6)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -56,6 +57,20 @@ def test_v3_is_v2_on_physics_v2():
     assert_bit_identical(v3_records, list(rollout(v2_on_v2, seed=3, n_steps=120)), "v3 against v2 on physics v2")
     v2_records = list(rollout(v2, seed=3, n_steps=120))
     assert not np.array_equal(v3_records[-1][0]["imu"], v2_records[-1][0]["imu"])  # the pads change the physics
+
+
+def test_v4_is_v3_with_the_v4_ranges():
+    """SlipHold-v4 changes only the pull and sag ranges: it steps as SlipHold-v3 made with them."""
+    v4 = gym.make("softgrasp/SlipHold-v4")
+    v3_with_v4_ranges = gym.make("softgrasp/SlipHold-v3", scenario_spec=slip_hold_v2.V4_SCENARIO_SPEC)
+    assert v4.unwrapped.options == v3_with_v4_ranges.unwrapped.options
+    assert v4.spec.max_episode_steps == gym.spec("softgrasp/SlipHold-v3").max_episode_steps
+    v4_spec, v3_spec = slip_hold_v2.V4_SCENARIO_SPEC, slip_hold_v2.V2_SCENARIO_SPEC
+    changed = {f.name for f in dataclasses.fields(v4_spec) if getattr(v4_spec, f.name) != getattr(v3_spec, f.name)}
+    assert changed == {"pull_force", "weak_effort"}
+    assert v4_spec.pull_force[1] < v3_spec.pull_force[1] and v4_spec.weak_effort[0] > v3_spec.weak_effort[0]
+    assert_bit_identical(list(rollout(v4, seed=3, n_steps=120)), list(rollout(v3_with_v4_ranges, seed=3, n_steps=120)),
+                         "v4 against v3 with the v4 ranges")
 
 
 def test_the_grip_slews_to_its_command():
@@ -144,5 +159,5 @@ def test_privileged_baselines_run_their_env_privileged():
     assert not load_policy("fragile_flag", ENV_ID, {}).privileged
     (record,) = run_episodes(loaded, ENV_ID, {}, [11])
     assert record["length"] >= 1 and record["object"] in slip_hold.DEFAULT_OBJECTS
-    with pytest.raises(ValueError, match=r"does not have \(SlipHold-v2 and -v3 do\)"):
+    with pytest.raises(ValueError, match=r"does not have \(SlipHold-v2 to -v4 do\)"):
         load_policy("privileged_disturbance", "softgrasp/SlipHold-v0", {})

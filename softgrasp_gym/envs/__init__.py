@@ -23,6 +23,7 @@ TASKS: tuple[tuple[str, str, int], ...] = (
     ("softgrasp/ReactiveAdapt-v1", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptEnv", 1100),
     ("softgrasp/ReactiveAdaptContinuous-v1", "softgrasp_gym.envs.reactive_adapt:ReactiveAdaptContinuousEnv", 1100),
     ("softgrasp/GraspLift-v3", "softgrasp_gym.envs.grasp_lift:GraspLiftEnv", 700),
+    ("softgrasp/SlipHold-v4", "softgrasp_gym.envs.slip_hold:SlipHoldV4Env", 600),
 )
 
 #: Registration keyword arguments: the physics version each id is pinned to
@@ -44,6 +45,7 @@ KWARGS: dict[str, dict] = {
     "softgrasp/ReactiveAdaptContinuous-v0": {"physics": "v0"},
     "softgrasp/ReactiveAdaptContinuous-v1": {"physics": "v2"},
     "softgrasp/GraspLift-v3": {"physics": "v3"},  # GraspLift-v2's model, solved faster (the datasets' physics v3)
+    "softgrasp/SlipHold-v4": {"physics": "v2"},  # SlipHold-v3 with disturbances some grip holds through
 }
 
 

@@ -1,8 +1,8 @@
-"""``softgrasp/SlipHold-v0``/``-v1``/``-v2``/``-v3`` as Gymnasium envs (the task: :mod:`softgrasp_gym.tasks.slip_hold`)."""
+"""``softgrasp/SlipHold-v0`` to ``-v4`` as Gymnasium envs (the task: :mod:`softgrasp_gym.tasks.slip_hold`)."""
 
 from softgrasp_gym.envs.adapter import SoftGraspEnv
 from softgrasp_gym.tasks.slip_hold import SlipHold
-from softgrasp_gym.tasks.slip_hold_v2 import SlipHoldV2
+from softgrasp_gym.tasks.slip_hold_v2 import SlipHoldV2, SlipHoldV4
 
 
 class SlipHoldEnv(SoftGraspEnv):
@@ -13,3 +13,8 @@ class SlipHoldEnv(SoftGraspEnv):
 class SlipHoldV2Env(SoftGraspEnv):
     __doc__ = SlipHoldV2.__doc__
     task_class = SlipHoldV2
+
+
+class SlipHoldV4Env(SoftGraspEnv):
+    __doc__ = SlipHoldV4.__doc__
+    task_class = SlipHoldV4

@@ -1,6 +1,8 @@
 """``softgrasp/SlipHold-v2``: SlipHold redesigned so that anticipating a failure could pay (measured on
 the leaderboard: a reaction 0.5 s late or at the slip onset still does as well; README).
-``softgrasp/SlipHold-v3`` is the same task on physics v2 (the compliant pads).
+``softgrasp/SlipHold-v3`` is the same task on physics v2 (the compliant pads);
+``softgrasp/SlipHold-v4`` is SlipHold-v3 with disturbances that some grip can hold through
+(:data:`V4_SCENARIO_SPEC`, :class:`SlipHoldV4`).
 
 What changes from SlipHold-v1 (same physics v1, same spaces but a 1 s IMU window):
 
@@ -21,6 +23,8 @@ What changes from SlipHold-v1 (same physics v1, same spaces but a 1 s IMU window
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 from gymnasium import spaces
@@ -51,6 +55,13 @@ V2_SCENARIO_SPEC = ScenarioSpec(
     weak_delay=DISTURBANCE_DELAY,
     weak_ramp=(0.5, 2.0),
 )
+
+#: SlipHold-v4's ranges: v3's with the second arm's pull capped at 7.5-15 N (v3: 15-30 N) and
+#: the motor's sag ending at 40-55 % of nominal (v3: 30-45 %). Of SlipHold-v3's 200 leaderboard
+#: episodes, 9 were lost at every fixed grip from 0.1 to 0.9 and by every reference policy, all
+#: on the rough cylinder handle: 8 pulls of 18.9-29.2 N and one sag to 38 % of nominal, where
+#: even the full squeeze leaves the motor about half its nominal force (README, SlipHold-v4).
+V4_SCENARIO_SPEC = dataclasses.replace(V2_SCENARIO_SPEC, pull_force=(7.5, 15.0), weak_effort=(0.4, 0.55))
 
 
 class SlewedGrip(GripLimit):
@@ -127,3 +138,11 @@ class SlipHoldV2(SlipHold):
 
     def _task_info(self, force: float, effort: float):
         return {**super()._task_info(force, effort), "damage": self._damage}
+
+
+class SlipHoldV4(SlipHoldV2):
+    """SlipHold-v2's task (:class:`SlipHoldV2`) with :data:`V4_SCENARIO_SPEC`'s ranges: pulls
+    of 7.5-15 N and sags to 40-55 % of nominal, which some grip holds through (registered on
+    physics v2 as ``softgrasp/SlipHold-v4``)."""
+
+    option_defaults = {**SlipHoldV2.option_defaults, "scenario_spec": V4_SCENARIO_SPEC}
