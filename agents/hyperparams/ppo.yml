@@ -37,3 +37,4 @@ softgrasp/SlipHold-v2: &sliphold-v2
   activation: tanh
   log_std_init: -1.0       # start near the nominal grip, not flailing over [-1, 1]
 softgrasp/SlipHold-v3: *sliphold-v2   # the same task on physics v2: the same settings
+softgrasp/SlipHold-v4: *sliphold-v2   # SlipHold-v3 with milder disturbances: the same settings

@@ -26,3 +26,4 @@ softgrasp/SlipHold-v2: &sliphold-v2
   shared_lstm: false
   enable_critic_lstm: true
 softgrasp/SlipHold-v3: *sliphold-v2   # the same task on physics v2: the same settings
+softgrasp/SlipHold-v4: *sliphold-v2   # SlipHold-v3 with milder disturbances: the same settings

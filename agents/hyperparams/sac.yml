@@ -34,3 +34,4 @@ softgrasp/SlipHold-v2: &sliphold-v2
   activation: relu
   reward_weights: {effort: 0.0}   # the PPO sweep's finding: the effort term outweighs holding (docs/leaderboard/sweep)
 softgrasp/SlipHold-v3: *sliphold-v2   # the same task on physics v2: the same settings
+softgrasp/SlipHold-v4: *sliphold-v2   # SlipHold-v3 with milder disturbances: the same settings

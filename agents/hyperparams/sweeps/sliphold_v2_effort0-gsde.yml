@@ -21,3 +21,4 @@ softgrasp/SlipHold-v2: &sliphold-v2
   use_sde: true
   sde_sample_freq: -1
 softgrasp/SlipHold-v3: *sliphold-v2   # the same task on physics v2: the v2 winner, not swept on v3
+softgrasp/SlipHold-v4: *sliphold-v2   # SlipHold-v3 with milder disturbances: the v2 winner, not swept on v4
