@@ -163,6 +163,9 @@ class SlipHold(Task):
             (:mod:`softgrasp_gym.tasks.slip_hold_v2`).
         v3: v2's task on physics v2 (``physics="v2"``): the compliant pads (a 35 ms
             contact time constant instead of 20 ms); same spaces and rewards.
+        v4: v3 with pulls of 7.5-15 N instead of 15-30 N and sags to 40-55 % of nominal
+            instead of 30-45 % (``V4_SCENARIO_SPEC``), so that a baseline or reference wins every
+            leaderboard episode; same physics, spaces and rewards.
     """
 
     reward_terms = ("hold", "effort", "drop", "crush")
