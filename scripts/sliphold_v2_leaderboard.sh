@@ -51,10 +51,9 @@ TASK=${TASK:-SlipHold-v2}
 case $TASK in  # each task's GRU: trained on the physics its env runs
   SlipHold-v2) PREDICTOR=softhand-averta17-v1-gru1 TRIGGER_ENTRY=predictor_trigger_v1 SELECTION=docs/leaderboard/selection
                V3_PREDICTOR= ;;
-  SlipHold-v3) PREDICTOR=softhand-averta17-v2-gru1 TRIGGER_ENTRY=predictor_trigger_v2 SELECTION=docs/leaderboard/SlipHold-v3-selection
+  SlipHold-v3|SlipHold-v4) PREDICTOR=softhand-averta17-v2-gru1 TRIGGER_ENTRY=predictor_trigger_v2
+               SELECTION=docs/leaderboard/$TASK-selection
                V3_PREDICTOR=softhand-averta17-v3-gru1 ;;  # trained on physics v3's files (v2's model, solved faster)
-  SlipHold-v4) PREDICTOR=softhand-averta17-v2-gru1 TRIGGER_ENTRY=predictor_trigger_v2 SELECTION=docs/leaderboard/SlipHold-v4-selection
-               V3_PREDICTOR=softhand-averta17-v3-gru1 ;;
   *) echo "unknown TASK $TASK; expected SlipHold-v2, SlipHold-v3 or SlipHold-v4" >&2; exit 2 ;;
 esac
 LOG=leaderboards/results/$TASK/COMMAND

@@ -32,6 +32,7 @@ from softgrasp_gym.envs.adapter import RENDER_SIZE  # noqa: E402
 from softgrasp_gym.models.hands import HANDS  # noqa: E402
 from softgrasp_gym.physics.versions import PHYSICS  # noqa: E402
 from softgrasp_gym.sensors.imu import LAYOUTS  # noqa: E402
+from softgrasp_gym.tasks.slip_hold_v2 import SlipHoldV2  # noqa: E402
 from softgrasp_gym.testing import (  # noqa: E402
     PAPER_CASE,
     PHYSICS_ONLY_VERSIONS,
@@ -356,7 +357,7 @@ def test_observations_are_finite_and_in_space(env_id, options, extra):
     layout = options["imu_layout"]
     n_imu = LAYOUTS[layout]
     window = extra.get("imu_window", env.unwrapped.options.imu_window)  # the task's default, or the option
-    one_second = env_id in ("softgrasp/SlipHold-v2", "softgrasp/SlipHold-v3", "softgrasp/SlipHold-v4")
+    one_second = issubclass(env.unwrapped.task_class, SlipHoldV2)  # SlipHold-v2 and its later versions
     assert window == extra.get("imu_window", 70 if one_second else 35)
     if layout in SIGNALS:
         assert n_imu * 6 == SIGNALS[layout]
