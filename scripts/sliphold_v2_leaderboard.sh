@@ -26,6 +26,8 @@
 #              100 000 steps, 5 seeds (group ppo-tuned); tuned-predictor the same observing the
 #              v1 GRU, tuned-shaped the same trained on its FailurePredictorReward shaping;
 #              tuned-curves the learning curves of those trained (20 episodes per evaluation);
+#              tuned-shaped-curves and tuned-shaped-reaction the curves and grip reaction (as reaction) of
+#              the predictor-reward group alone;
 #              on SlipHold-v3 and -v4 tuned-predictor-v3 the tuned learner observing the v3 GRU
 #              (softhand-averta17-v3-gru1; group ppo-tuned+predictor-v3), tuned-predictor-v3-curves its curves,
 #              tuned-predictor-v3-reaction its seeds' grip reaction (as reaction)
@@ -98,6 +100,10 @@ stage() {
     tuned-shaped) EVAL_EPISODES=20 train_and_enter ppo-tuned-shaped ppo-tuned+predictor-reward "${TUNED[@]}" \
                     --predictor-reward "$PREDICTOR" ;;
     tuned-curves) plot_curves docs/leaderboard/$TASK-learning-tuned.png "${TUNED_NAMES[@]}" ;;
+    tuned-shaped-curves) plot_curves docs/leaderboard/$TASK-learning-tuned-shaped.png ppo-tuned-shaped ;;
+    tuned-shaped-reaction)  # as reaction, for that group alone
+      timed python scripts/grip_reaction.py --policies privileged_disturbance "${SEEDS[@]/#/$RUNS/safe/ppo-tuned-shaped-seed}" \
+        --episodes 30 --seed 4242 --env "softgrasp/$TASK" --out docs/leaderboard/$TASK-reaction-shaped.json ;;
     tuned-predictor-v3)  # the tuned learner observing the v3 GRU, the best trigger of SlipHold-v3 (README)
       [ -n "$V3_PREDICTOR" ] || { echo "tuned-predictor-v3 is a SlipHold-v3 and SlipHold-v4 stage" >&2; exit 2; }
       EVAL_EPISODES=20 train_and_enter ppo-tuned-predictor-v3 ppo-tuned+predictor-v3 "${TUNED[@]}" \
@@ -139,7 +145,7 @@ stage() {
       timed python scripts/grip_reaction.py --policies "${policies[@]}" --episodes 30 --seed 4242 --env "softgrasp/$TASK" \
         --out docs/leaderboard/$TASK-reaction.json ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
-            "tuned-predictor, tuned-shaped, tuned-curves, tuned-predictor-v3, tuned-predictor-v3-curves, tuned-predictor-v3-reaction, sac, sac-curves, recurrent, recurrent-curves, recurrent-reaction," \
+            "tuned-predictor, tuned-shaped, tuned-curves, tuned-shaped-curves, tuned-shaped-reaction, tuned-predictor-v3, tuned-predictor-v3-curves, tuned-predictor-v3-reaction, sac, sac-curves, recurrent, recurrent-curves, recurrent-reaction," \
             "constant, select or reaction" >&2; exit 2 ;;
   esac
 }
