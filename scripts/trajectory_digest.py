@@ -1,5 +1,7 @@
 """Print a sha256 digest of seeded rollouts of every task, to check that a refactor keeps
 trajectories bit-identical (run before and after, on one machine, and compare the lines).
+Each env line digests every observation, reward and the whole info (labels, reward terms,
+task figures); each trial line a dataset trial's arrays and labels.
 
     python scripts/trajectory_digest.py [--steps 120] [--mount floating]
 """
@@ -29,10 +31,26 @@ CASES = (
     ("softgrasp/SlipHold-v2", {}),
     ("softgrasp/SlipHold-v3", {}),
     ("softgrasp/SlipHold-v3", {"privileged": True}),
+    ("softgrasp/SlipHold-v4", {}),
     ("softgrasp/DualArmRecovery-v1", {}),
     ("softgrasp/ReactiveAdapt-v1", {}),
     ("softgrasp/PrimitiveSelect-v1", {}),
 )
+
+
+def _update(h, value) -> None:
+    """Feed a nested info value into ``h``: arrays by their bytes, dicts in key order."""
+    if isinstance(value, dict):
+        for key in sorted(value):
+            h.update(repr(key).encode())
+            _update(h, value[key])
+    elif isinstance(value, (list, tuple)):
+        for item in value:
+            _update(h, item)
+    elif isinstance(value, np.ndarray):
+        h.update(np.ascontiguousarray(value).tobytes())
+    else:
+        h.update(repr(value).encode())
 
 
 def digest(env_id: str, options: dict, seed: int, steps: int, extra: dict) -> str:
@@ -43,7 +61,7 @@ def digest(env_id: str, options: dict, seed: int, steps: int, extra: dict) -> st
     for _ in range(steps):
         for key in sorted(obs):
             h.update(np.ascontiguousarray(obs[key]).tobytes())
-        h.update(np.asarray(info["imu_clean"]).tobytes())
+        _update(h, info)
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
         h.update(np.float64(reward).tobytes())
         if terminated or truncated:
@@ -59,8 +77,11 @@ def trial_digest(protocol: str, index: int, physics: str) -> str:
 
     record = run_trial(trial_spec(protocol, index, 0, "softhand"), duration=4.0, physics=physics)
     h = hashlib.sha256()
-    for array in (record.imu, record.closure, record.wrist_pose, record.object_pose, record.y):
+    for array in (record.imu, record.closure, record.wrist_pose, record.object_pose, record.y, record.phase,
+                  record.time):  # fmt: skip
         h.update(np.ascontiguousarray(array).tobytes())
+    _update(h, record.meta)
+    _update(h, vars(record.labels))
     return h.hexdigest()[:16]
 
 

@@ -101,7 +101,7 @@ def test_v1_is_v0_on_physics_v2():
 def test_accessors_given_no_hand_mean_the_holder(env):
     env.reset(seed=0)
     sim = env.unwrapped.sim
-    for name in ("contacts", "palm_frame", "closure", "wrist_target", "object_in_palm"):
+    for name in ("contacts", "touch", "palm_frame", "closure", "wrist_target", "object_in_palm"):
         a, b = getattr(sim, name)(), getattr(sim, name)(HOLDER)
         for x, y in zip(a if isinstance(a, tuple) else (a,), b if isinstance(b, tuple) else (b,)):
             np.testing.assert_array_equal(x, y)

@@ -24,7 +24,8 @@ def run(scenario="none", seed=0, grasp="lateral", obj="cylinder_rough", steps=50
         obs, _, _, _, info = env.step(policy(obs))
         assert "physics_error" not in info
         phases.append(info["labels"]["phase"])
-    touching, on_table = env.sim.contacts()
+        touching, on_table = env.sim.contacts()
+        assert env.sim.touch() == (bool(touching.any()), on_table)  # what the labeller reads
     return env.task.labeler.finish(bool(touching.any()) and not on_table), phases, info
 
 

@@ -62,8 +62,8 @@ def test_actions_are_the_commands_the_trials_ran(tmp_path, root, monkeypatch):
 
     def spying_env(spec, physics):
         env = make(spec, physics)
-        step, actions = env.step, sent.setdefault(spec.env_seed, [])
-        env.step = lambda action: (actions.append(np.array(action)), step(action))[1]
+        before_step, actions = env.task.before_step, sent.setdefault(spec.env_seed, [])
+        env.task.before_step = lambda action: (actions.append(np.array(action)), before_step(action))[1]
         return env
 
     monkeypatch.setattr(trial_module, "make_trial_env", spying_env)

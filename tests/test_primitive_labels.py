@@ -37,8 +37,8 @@ class StandIn:
             setattr(self, key, value)
         return self
 
-    def contacts(self, hand=None):
-        return np.array([self.touching, False]), self.on_table
+    def touch(self, hand=None):
+        return self.touching, self.on_table
 
     def closure_command(self, hand=None):
         return self.command

@@ -285,8 +285,9 @@ def write_trial_group(group: h5py.Group, record, meta: dict[str, Any], compressi
         kwargs = {}
         if name == "imu":
             # quantised noisy IMU words compress best unshuffled, accelerometers and gyros
-            # in separate chunks (measured: 78 kB per averta17 trial, 200 kB raw)
-            kwargs = {"compression": "gzip", "compression_opts": 9, "shuffle": False,
+            # in separate chunks; level 4, not 9: an 11 s averta17 trial (314 kB raw) takes
+            # 133 kB in 8 ms of CPU against 129 kB in 63 ms (a tenth of the trial's simulation)
+            kwargs = {"compression": "gzip", "compression_opts": 4, "shuffle": False,
                       "chunks": (*data.shape[:2], 3)}  # fmt: skip
         elif data.size > 64:
             kwargs = {"compression": "gzip", "compression_opts": compression, "shuffle": True, "chunks": data.shape}

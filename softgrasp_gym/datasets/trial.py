@@ -9,7 +9,7 @@ import numpy as np
 
 from softgrasp_gym.controllers.scripted import ScriptedGrasp, ScriptedGraspConfig
 from softgrasp_gym.datasets.protocols import DEFAULT_PHYSICS, PULL_STIFFNESS, TRIAL_ENVS, TrialSpec, trial_duration
-from softgrasp_gym.sim import PhysicsError
+from softgrasp_gym.envs.adapter import check_action
 from softgrasp_gym.physics.labels import CLASSES_3, PHASES, TrialLabels, per_sample_labels
 from softgrasp_gym.physics.scenarios import ScenarioSpec
 from softgrasp_gym.physics.versions import PhysicsSpec
@@ -81,8 +81,8 @@ def run_trial(spec: TrialSpec, duration: float | None = None,
         PhysicsError: if the simulation diverged; the caller decides what to do.
     """
     env = make_trial_env(spec, physics)
-    obs, info = env.reset(seed=spec.env_seed)
-    sim = env.sim
+    _, info = env.reset(seed=spec.env_seed)
+    sim, task = env.sim, env.task
     policy = scripted_controller(spec.grasp, spec.lift_speed, env.control_dt)
     duration = trial_duration(spec.protocol) if duration is None else duration
     n = int(round(duration / env.control_dt))
@@ -92,18 +92,20 @@ def run_trial(spec: TrialSpec, duration: float | None = None,
     wrist = np.empty((n, 7), dtype=np.float32)
     obj = np.empty((n, 7), dtype=np.float32)
     time = np.empty(n)
+    # the env's step without what a trial does not record (reward, observation window, info,
+    # the primitive labeller): the same physics and labels, bit for bit, at 0.9 of the time
     for k in range(n):
-        obs, _, _, _, info = env.step(policy(obs))
-        if "physics_error" in info:
-            raise PhysicsError(info["physics_error"])
-        imu[k] = obs["imu"][-1]
-        phase[k] = PHASES.index(info["labels"]["phase"])
-        closure[k] = obs["closure"][0]
+        action = check_action(policy(None), env.action_space)  # feed-forward: no observation read
+        sim.step(task.before_step(action))  # PhysicsError propagates: the caller retries
+        task.after_step()
+        imu[k] = sim.glove.reading
+        phase[k] = PHASES.index(task.labels["phase"])
+        closure[k] = sim.closure()
         wrist[k] = np.concatenate(sim.wrist_pose())
         obj[k] = np.concatenate(sim.object_pose())
-        time[k] = info["time"]
-    touching, on_table = sim.contacts()
-    labels = env.task.labeler.finish(held_at_end=bool(touching.any()) and not on_table)
+        time[k] = sim.time
+    touched, on_table = sim.touch()
+    labels = task.labeler.finish(held_at_end=touched and not on_table)
     env.close()
     meta = {
         **dataclasses.asdict(spec),

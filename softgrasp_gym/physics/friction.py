@@ -89,7 +89,7 @@ class VelocityStrengtheningFriction:
     def apply(self, sim: GraspSimulation) -> None:
         if self.static is None:
             self.static = sim.object_friction()
-        _, on_table = sim.contacts()
+        _, on_table = sim.touch()
         if on_table:
             self.speed = 0.0
         else:

@@ -119,8 +119,7 @@ class GraspLabeler:
         s = self.spec
         self._index += 1
         t = sim.time
-        touching, on_table = sim.contacts()
-        touched = bool(touching.any())
+        touched, on_table = sim.touch()
         com, rotation = sim.object_com_in_palm()
         distance = norm(com)
         wrist_height = sim.wrist_height()

@@ -106,8 +106,8 @@ class PrimitiveLabeler:
         if t == self._time:
             return self.label
         elapsed, self._time = (0.0 if self._time is None else t - self._time), t
-        touching, on_table = sim.contacts(self.hand)
-        if touching.any():
+        touching, on_table = sim.touch(self.hand)
+        if touching:
             self._touched = t
         if on_table:
             self._on_table = t

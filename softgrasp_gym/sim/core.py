@@ -88,12 +88,14 @@ class _ContactScan(NamedTuple):
     """One hand's contacts with one object in one physics state."""
 
     touching: np.ndarray  # (parts,) bool: which of the hand's parts touch the object
+    touched: bool  # any of them does
     on_table: bool  # the object touches the table
     ids: list[int]  # indices into data.contact of the hand-object contacts, ascending
     efc_address: list[int]  # their first constraint rows (-1: excluded from the solver)
 
 
 NOT_INVOLVED, OBJECT_ON_TABLE = -1, -2  # pair codes of contacts that are not the hand's
+_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
 
 def _pair_codes(model: mujoco.MjModel, hand: _Hand, obj: _Object, table_geom: int) -> list[list[int]]:
@@ -324,7 +326,7 @@ class GraspSimulation:
         """PhysicsError on MuJoCo's bad-acceleration warning or a non-finite state; ``when``
         says when in the message, ``{time}`` in it standing for the simulation time."""
         d = c.data
-        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        bad = d.warning.number[_BADQACC]
         # x @ 0 is exactly 0 unless an entry of x is inf or NaN (no overflow, unlike a sum)
         if bad or d.qpos.dot(c.zero_qpos) != 0.0 or d.qvel.dot(c.zero_qvel) != 0.0:
             raise PhysicsError(f"simulation diverged {when.format(time=d.time)} (bad qacc warnings: {bad})")
@@ -510,10 +512,10 @@ class GraspSimulation:
     def object_com_in_palm(self, hand: str | None = None, obj: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Object centre of mass (m) and orientation (rotation matrix) in the palm frame."""
         body = self._object(obj).body
-        palm, rot = self.palm_frame(hand)
-        com = self.data.xipos[body]
-        obj_rot = self.data.xmat[body].reshape(3, 3)
-        return rot.T @ (com - palm), rot.T @ obj_rot
+        site = self._hand(hand).handles.palm_site_id
+        d = self.data
+        rot = d.site_xmat[site].reshape(3, 3)  # views: what palm_frame() copies
+        return rot.T @ (d.xipos[body] - d.site_xpos[site]), rot.T @ d.xmat[body].reshape(3, 3)
 
     def object_in_palm(self, hand: str | None = None, obj: str | None = None) -> np.ndarray:
         """Object origin in the palm frame (m): the hand-relative position used for slips."""
@@ -551,6 +553,12 @@ class GraspSimulation:
         scan = self._scan(hand, obj)
         return scan.touching.copy(), scan.on_table
 
+    def touch(self, hand: str | None = None, obj: str | None = None) -> tuple[bool, bool]:
+        """Does any part of a hand touch an object, and does the object touch the table:
+        ``contacts()`` reduced to ``touching.any()``, without building the array."""
+        scan = self._scan(hand, obj)
+        return scan.touched, scan.on_table
+
     def _scan(self, hand: str | None, obj: str | None) -> _ContactScan:
         """A hand's contacts with an object, computed once per physics state and cached until
         the next step or reset."""
@@ -578,4 +586,4 @@ class GraspSimulation:
                 elif code == OBJECT_ON_TABLE:
                     on_table = True
         efc_address = d.contact.efc_address.tolist() if ids else []
-        return _ContactScan(np.array(touching), on_table, ids, [efc_address[i] for i in ids])
+        return _ContactScan(np.array(touching), bool(ids), on_table, ids, [efc_address[i] for i in ids])

@@ -118,9 +118,9 @@ class ChapterTask(Task):
         obj_pos, _ = self.sim.object_pose()
         grasp = self.grasp
         if grasp is not None and grasp.phase in ("hold", "done"):
-            touching, on_table = self.sim.contacts()
+            touched, on_table = self.sim.touch()
             gain = float(obj_pos[2] - self._rest_height)
-            if touching.any() and not on_table and gain >= 0.5 * self.timing.lift_height:
+            if touched and not on_table and gain >= 0.5 * self.timing.lift_height:
                 self._held_steps += 1
             else:
                 self._dropped = True

@@ -400,8 +400,8 @@ class DualArmRecovery:
                 return
             steps += 1
             self.labels = self.labeler.update(self.sim)
-            touching, on_table = sim.contacts(HOLDER)
-            if touching.any() and not on_table and sim.object_com_height() - clock.rest_height >= HANDOVER_RISE:
+            touched, on_table = sim.touch(HOLDER)
+            if touched and not on_table and sim.object_com_height() - clock.rest_height >= HANDOVER_RISE:
                 self._lifted_at_start = True
                 break
         if load is not None:
@@ -454,11 +454,11 @@ class DualArmRecovery:
         """The team's reward terms (``team_reward_terms``), termination and task info."""
         sim = self.sim
         self._steps += 1
-        holder_touch, on_table = sim.contacts(HOLDER)
-        helper_touch, _ = sim.contacts(HELPER)
+        holder_touch, on_table = sim.touch(HOLDER)
+        helper_touch, _ = sim.touch(HELPER)
         dropped = on_table or sim.object_com_height() < LEFT_TABLE
         self._dropped = self._dropped or dropped
-        in_holder, in_helper = bool(holder_touch.any()) and not on_table, bool(helper_touch.any()) and not on_table
+        in_holder, in_helper = holder_touch and not on_table, helper_touch and not on_table
         self._held_by = {(True, True): "both", (True, False): HOLDER, (False, True): HELPER}.get((in_holder, in_helper))
         if in_helper and self._helper_contact is None:
             self._helper_contact = sim.time

@@ -230,9 +230,9 @@ class GraspPose(Task):
 
     def evaluate(self, action: np.ndarray) -> tuple[dict[str, float], bool, dict[str, Any]]:
         obj_pos, _ = self.sim.object_pose()
-        touching, on_table = self.sim.contacts()
+        touched, on_table = self.sim.touch()
         gain = float(obj_pos[2] - self._rest_height)
-        held = bool(touching.any()) and not on_table and gain >= LIFTED
+        held = touched and not on_table and gain >= LIFTED
         self._held_steps = self._held_steps + 1 if held else 0
         dropped = self._lifted and not held
         self._lifted = self._lifted or held

@@ -248,8 +248,8 @@ class SlipHold(Task):
                 return
             self._reset_steps += 1
             self.labels = self.labeler.update(self.sim)
-            touching, on_table = self.sim.contacts()
-            if touching.any() and not on_table and self.sim.object_com_height() - rest >= HANDOVER_RISE:
+            touched, on_table = self.sim.touch()
+            if touched and not on_table and self.sim.object_com_height() - rest >= HANDOVER_RISE:
                 self._lifted_at_start = True
                 break
         if load is not None:
@@ -279,10 +279,10 @@ class SlipHold(Task):
 
     def evaluate(self, action: np.ndarray) -> tuple[dict[str, float], bool, dict[str, Any]]:
         self._steps += 1
-        touching, on_table = self.sim.contacts()
+        touched, on_table = self.sim.touch()
         slip = norm(self.sim.object_in_palm() - self._reference)
         self._max_slip = max(self._max_slip, slip)
-        dropped = not touching.any() or on_table or slip > LOST_DISTANCE
+        dropped = not touched or on_table or slip > LOST_DISTANCE
         force = self.sim.hand_normal_force()
         self._max_force = max(self._max_force, force)
         crushed = self._fragile and self.crushes(force) and not dropped

@@ -133,8 +133,8 @@ class LiftOffClock:
         if self.rest_height is None:
             self.rest_height = height
         if self.lift_time is None:
-            touching, _ = sim.contacts()
-            if touching.any() and height - self.rest_height > LIFT_OFF_HEIGHT:
+            touched, _ = sim.touch()
+            if touched and height - self.rest_height > LIFT_OFF_HEIGHT:
                 self.lift_time = sim.time
             return None
         return sim.time - self.lift_time

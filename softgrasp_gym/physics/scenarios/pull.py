@@ -74,8 +74,8 @@ class ObjectPull:
         since = self.clock.since_lift_off(sim)
         if self.released or since is None or since < self.delay:
             return
-        touching, _ = sim.contacts()
-        if self.anchor is not None and not touching.any():
+        touched, _ = sim.touch()
+        if self.anchor is not None and not touched:
             self.released, self.applied = True, 0.0  # the object has left the hand
             return
         elapsed = since - self.delay
