@@ -101,8 +101,8 @@ def run_trial(spec: TrialSpec, duration: float | None = None,
         imu[k] = sim.glove.reading
         phase[k] = PHASES.index(task.labels["phase"])
         closure[k] = sim.closure()
-        wrist[k] = np.concatenate(sim.wrist_pose())
-        obj[k] = np.concatenate(sim.object_pose())
+        wrist[k, :3], wrist[k, 3:] = sim.wrist_pose()
+        obj[k, :3], obj[k, 3:] = sim.object_pose()
         time[k] = sim.time
     touched, on_table = sim.touch()
     labels = task.labeler.finish(held_at_end=touched and not on_table)

@@ -289,11 +289,13 @@ class GraspSimulation:
         """
         c = self._require()
         m, d = c.model, c.data
-        commands = closure_command if isinstance(closure_command, Mapping) else {None: closure_command}
-        for name, value in commands.items():
-            d.ctrl[self._hand(name).handles.actuator_id] = value
-        d.xfrc_applied[:] = 0.0
-        d.qfrc_applied[:] = 0.0
+        if isinstance(closure_command, Mapping):
+            for name, value in closure_command.items():
+                d.ctrl[self._hand(name).handles.actuator_id] = value
+        else:
+            d.ctrl[self._hand(None).handles.actuator_id] = closure_command
+        d.xfrc_applied.fill(0.0)
+        d.qfrc_applied.fill(0.0)
         for perturbation in self.perturbations:
             perturbation.apply(self)
         n = self.scene.n_substeps
