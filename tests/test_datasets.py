@@ -42,7 +42,7 @@ from softgrasp_gym.datasets.storage import (
 )
 from softgrasp_gym.datasets.trial import TrialRecord
 from softgrasp_gym.models.objects import OBJECT_GROUPS
-from softgrasp_gym.physics.labels import CLASSES_3, TrialLabels
+from softgrasp_gym.physics.labels import CLASSES_3, PHASES, TrialLabels
 from softgrasp_gym.physics.versions import PHYSICS
 from softgrasp_gym.sim import PhysicsError
 
@@ -149,6 +149,28 @@ def test_trial_env_runs_the_chosen_physics():
         assert env.options.scene == PHYSICS[physics].scene
         env.close()
 
+
+
+@pytest.mark.parametrize("protocol, index", [("averta2021", 3), ("arapi2020", 1)])
+def test_a_trial_records_what_the_env_steps_give(protocol, index):
+    """``run_trial`` skips the env's reward, window and info, so its record must equal one made
+    through ``env.step`` bit for bit (the gym path is what users replay a trial with)."""
+    spec = trial_spec(protocol, index, 5, "softhand")
+    record = trial_module.run_trial(spec, duration=3.0, physics="v3")
+    env = trial_module.make_trial_env(spec, "v3")
+    obs, _ = env.reset(seed=spec.env_seed)
+    policy = trial_module.scripted_controller(spec.grasp, spec.lift_speed, env.control_dt)
+    for k in range(len(record.time)):
+        obs, _, _, _, info = env.step(policy(obs))
+        assert "physics_error" not in info
+        assert obs["imu"][-1].tobytes() == record.imu[k].tobytes()
+        assert obs["closure"][0] == record.closure[k] and info["time"] == record.time[k]
+        assert info["labels"]["phase"] == PHASES[record.phase[k]]
+        pose = np.concatenate([*env.sim.wrist_pose(), *env.sim.object_pose()]).astype(np.float32)
+        assert pose.tobytes() == np.concatenate([record.wrist_pose[k], record.object_pose[k]]).tobytes()
+    touching, on_table = env.sim.contacts()
+    assert env.task.labeler.finish(held_at_end=bool(touching.any()) and not on_table) == record.labels
+    env.close()
 
 def test_resume_of_a_complete_file_and_overwrite(tmp_path, monkeypatch):
     monkeypatch.setattr(trial_module, "run_trial", _fake_record)
