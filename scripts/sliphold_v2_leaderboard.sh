@@ -78,6 +78,13 @@ declare -A LABELS=([ppo-tuned]="PPO tuned" [ppo-tuned-predictor]="PPO tuned + pr
                    [ppo-tuned-predictor-v3]="PPO tuned + v3 GRU observation")
 source scripts/train_and_enter.sh
 
+grip_reaction() {  # out.json, then policies: their grip before and after the disturbance starts, beside the
+  local out=$1; shift  # privileged reaction (30 development episodes)
+  timed python scripts/grip_reaction.py --policies privileged_disturbance "$@" --episodes 30 --seed 4242 \
+    --env "softgrasp/$TASK" --out "$out"
+}
+group_reaction() { grip_reaction "docs/leaderboard/$TASK-reaction-$2.json" "${SEEDS[@]/#/$RUNS/safe/$1-seed}"; }  # run name, suffix
+
 stage() {
   case $1 in
     baselines)
@@ -101,27 +108,19 @@ stage() {
                     --predictor-reward "$PREDICTOR" ;;
     tuned-curves) plot_curves docs/leaderboard/$TASK-learning-tuned.png "${TUNED_NAMES[@]}" ;;
     tuned-shaped-curves) plot_curves docs/leaderboard/$TASK-learning-tuned-shaped.png ppo-tuned-shaped ;;
-    tuned-shaped-reaction)  # as reaction, for that group alone
-      timed python scripts/grip_reaction.py --policies privileged_disturbance "${SEEDS[@]/#/$RUNS/safe/ppo-tuned-shaped-seed}" \
-        --episodes 30 --seed 4242 --env "softgrasp/$TASK" --out docs/leaderboard/$TASK-reaction-shaped.json ;;
+    tuned-shaped-reaction) group_reaction ppo-tuned-shaped shaped ;;  # as reaction, for that group alone
     tuned-predictor-v3)  # the tuned learner observing the v3 GRU, the best trigger of SlipHold-v3 (README)
       [ -n "$V3_PREDICTOR" ] || { echo "tuned-predictor-v3 is a SlipHold-v3 and SlipHold-v4 stage" >&2; exit 2; }
       EVAL_EPISODES=20 train_and_enter ppo-tuned-predictor-v3 ppo-tuned+predictor-v3 "${TUNED[@]}" \
         --predictor-observation "$V3_PREDICTOR" ;;
     tuned-predictor-v3-curves) plot_curves docs/leaderboard/$TASK-learning-tuned-predictor-v3.png ppo-tuned-predictor-v3 ;;
-    tuned-predictor-v3-reaction)  # as reaction, for that group alone
-      timed python scripts/grip_reaction.py --policies privileged_disturbance "${SEEDS[@]/#/$RUNS/safe/ppo-tuned-predictor-v3-seed}" \
-        --episodes 30 --seed 4242 --env "softgrasp/$TASK" --out docs/leaderboard/$TASK-reaction-predictor-v3.json ;;
+    tuned-predictor-v3-reaction) group_reaction ppo-tuned-predictor-v3 predictor-v3 ;;  # as reaction, for that group alone
     sac) EVAL_EPISODES=20 ALGO=sac train_and_enter sac sac ;;
     sac-curves) plot_curves docs/leaderboard/$TASK-learning-sac.png sac ;;
-    sac-reaction)
-      timed python scripts/grip_reaction.py --policies privileged_disturbance "${SEEDS[@]/#/$RUNS/safe/sac-seed}" \
-        --episodes 30 --seed 4242 --env "softgrasp/$TASK" --out docs/leaderboard/$TASK-reaction-sac.json ;;
+    sac-reaction) group_reaction sac sac ;;
     recurrent) EVAL_EPISODES=20 ALGO=recurrent_ppo train_and_enter recurrent-ppo recurrent-ppo ;;
     recurrent-curves) plot_curves docs/leaderboard/$TASK-learning-recurrent.png recurrent-ppo ;;
-    recurrent-reaction)
-      timed python scripts/grip_reaction.py --policies privileged_disturbance "${SEEDS[@]/#/$RUNS/safe/recurrent-ppo-seed}" \
-        --episodes 30 --seed 4242 --env "softgrasp/$TASK" --out docs/leaderboard/$TASK-reaction-recurrent.json ;;
+    recurrent-reaction) group_reaction recurrent-ppo recurrent ;;
     constant)  # the best fixed grip of the sweep's development episodes, and the one of the tuned learners' effort
       for grip in 0.75 0.25; do board --entry "constant_grip_$grip" --policy "constant_grip:$grip"; done ;;
     select)  # every tuned seed on the sweep's development episodes: the seed a user would pick, without the spec's
@@ -138,12 +137,11 @@ stage() {
       timed python scripts/sweep_results.py --results "$SELECTION" \
         --title "$TASK tuned PPO and RecurrentPPO seeds" --out "$SELECTION/RESULTS.md" ;;
     reaction)  # does a tuned seed react to the disturbance? (30 development episodes; the privileged reaction as control)
-      local policies=(privileged_disturbance)
+      local policies=()
       for name in "${TUNED_NAMES[@]}"; do
         for seed in "${SEEDS[@]}"; do [ -d "$RUNS/safe/$name-seed$seed" ] && policies+=("$RUNS/safe/$name-seed$seed"); done
       done
-      timed python scripts/grip_reaction.py --policies "${policies[@]}" --episodes 30 --seed 4242 --env "softgrasp/$TASK" \
-        --out docs/leaderboard/$TASK-reaction.json ;;
+      grip_reaction "docs/leaderboard/$TASK-reaction.json" "${policies[@]}" ;;
     *) echo "unknown stage $1; expected baselines, winnable, trigger, lead, ppo, predictor, curves, tuned," \
             "tuned-predictor, tuned-shaped, tuned-curves, tuned-shaped-curves, tuned-shaped-reaction, tuned-predictor-v3, tuned-predictor-v3-curves, tuned-predictor-v3-reaction, sac, sac-curves, recurrent, recurrent-curves, recurrent-reaction," \
             "constant, select or reaction" >&2; exit 2 ;;
