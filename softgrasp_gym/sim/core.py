@@ -88,7 +88,6 @@ class _ContactScan(NamedTuple):
     """One hand's contacts with one object in one physics state."""
 
     touching: np.ndarray  # (parts,) bool: which of the hand's parts touch the object
-    touched: bool  # any of them does
     on_table: bool  # the object touches the table
     ids: list[int]  # indices into data.contact of the hand-object contacts, ascending
     efc_address: list[int]  # their first constraint rows (-1: excluded from the solver)
@@ -559,7 +558,7 @@ class GraspSimulation:
         """Does any part of a hand touch an object, and does the object touch the table:
         ``contacts()`` reduced to ``touching.any()``, without building the array."""
         scan = self._scan(hand, obj)
-        return scan.touched, scan.on_table
+        return bool(scan.ids), scan.on_table  # ids: the contacts with a touching part
 
     def _scan(self, hand: str | None, obj: str | None) -> _ContactScan:
         """A hand's contacts with an object, computed once per physics state and cached until
@@ -588,4 +587,4 @@ class GraspSimulation:
                 elif code == OBJECT_ON_TABLE:
                     on_table = True
         efc_address = d.contact.efc_address.tolist() if ids else []
-        return _ContactScan(np.array(touching), bool(ids), on_table, ids, [efc_address[i] for i in ids])
+        return _ContactScan(np.array(touching), on_table, ids, [efc_address[i] for i in ids])
